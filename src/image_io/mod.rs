@@ -1,0 +1,201 @@
+//! Image output: PNG (8- or 16-bit sRGB), EXR (linear f32), HDR (Radiance
+//! RGBE), chosen by extension. Files are written to a temporary sibling and
+//! renamed into place, so a failed or interrupted write leaves no partial
+//! image and never clobbers an existing file with a broken one.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use image::{ImageBuffer, ImageFormat, Rgb};
+
+use crate::error::{Error, Result};
+use crate::render::film::Film;
+
+/// Output encodings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputFormat {
+    Png8,
+    Png16,
+    Exr,
+    Hdr,
+}
+
+impl OutputFormat {
+    /// The format for `path`'s extension; `png16` picks 16-bit PNG.
+    pub fn from_path(path: &Path, png16: bool) -> Result<Self> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(|e| e.to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") if png16 => Ok(Self::Png16),
+            Some("png") => Ok(Self::Png8),
+            Some("exr") => Ok(Self::Exr),
+            Some("hdr") => Ok(Self::Hdr),
+            _ => Err(Error::Image {
+                path: path.to_path_buf(),
+                message: "unsupported output extension: use .png, .exr or .hdr".into(),
+            }),
+        }
+    }
+}
+
+/// The standard sRGB transfer curve (linear -> encoded), input clamped to [0, 1].
+#[inline]
+pub fn srgb_encode(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    if x <= 0.003_130_8 {
+        12.92 * x
+    } else {
+        1.055 * x.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Checks, before any rendering, that `path` can be written: a known
+/// extension and an existing parent folder.
+pub fn check_output(path: &Path, png16: bool) -> Result<OutputFormat> {
+    let format = OutputFormat::from_path(path, png16)?;
+    let parent = parent_dir(path);
+    if !parent.is_dir() {
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("output folder {} does not exist", parent.display()),
+            ),
+        });
+    }
+    Ok(format)
+}
+
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Writes `film` scaled by `exposure` (8/16-bit only; floats are written as
+/// rendered) to `path`, atomically.
+pub fn write_image(film: &Film, path: &Path, format: OutputFormat, exposure: f32) -> Result<()> {
+    let name = path
+        .file_name()
+        .map_or("image".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = parent_dir(path).join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = encode(film, &tmp, format, exposure).and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn encode(film: &Film, tmp: &Path, format: OutputFormat, exposure: f32) -> Result<()> {
+    let io_err = |source| Error::Io {
+        path: tmp.to_path_buf(),
+        source,
+    };
+    let image_err = |e: image::ImageError| Error::Image {
+        path: tmp.to_path_buf(),
+        message: e.to_string(),
+    };
+    let file = File::create(tmp).map_err(io_err)?;
+    let mut out = BufWriter::new(file);
+    let (w, h) = (film.width, film.height);
+    match format {
+        OutputFormat::Png8 => {
+            let img = ImageBuffer::<Rgb<u8>, _>::from_fn(w, h, |x, y| {
+                let c = film.get(x, y) * exposure;
+                Rgb(c.to_array().map(|v| (srgb_encode(v) * 255.0 + 0.5) as u8))
+            });
+            img.write_to(&mut out, ImageFormat::Png)
+                .map_err(image_err)?;
+        }
+        OutputFormat::Png16 => {
+            let img = ImageBuffer::<Rgb<u16>, _>::from_fn(w, h, |x, y| {
+                let c = film.get(x, y) * exposure;
+                Rgb(c
+                    .to_array()
+                    .map(|v| (srgb_encode(v) * 65535.0 + 0.5) as u16))
+            });
+            img.write_to(&mut out, ImageFormat::Png)
+                .map_err(image_err)?;
+        }
+        OutputFormat::Exr | OutputFormat::Hdr => {
+            let img =
+                ImageBuffer::<Rgb<f32>, _>::from_fn(w, h, |x, y| Rgb(film.get(x, y).to_array()));
+            let f = if format == OutputFormat::Exr {
+                ImageFormat::OpenExr
+            } else {
+                ImageFormat::Hdr
+            };
+            img.write_to(&mut out, f).map_err(image_err)?;
+        }
+    }
+    let file = out.into_inner().map_err(|e| io_err(e.into_error()))?;
+    file.sync_all().map_err(io_err)?;
+    Ok(())
+}
+
+/// Reads a linear float image (EXR or HDR) into a film; PNG is sRGB-decoded.
+pub fn read_image(path: &Path) -> Result<Film> {
+    let img = image::open(path).map_err(|e| Error::Image {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    let is_png = matches!(ImageFormat::from_path(path), Ok(ImageFormat::Png));
+    let rgb = img.into_rgb32f();
+    let mut film = Film::new(rgb.width(), rgb.height());
+    for (x, y, p) in rgb.enumerate_pixels() {
+        let mut c = glam::Vec3::from_array(p.0);
+        if is_png {
+            c = glam::Vec3::from_array(c.to_array().map(srgb_decode));
+        }
+        film.set(x, y, c);
+    }
+    Ok(film)
+}
+
+/// Inverse of [`srgb_encode`] on [0, 1].
+#[inline]
+pub fn srgb_decode(v: f32) -> f32 {
+    if v <= 0.040_45 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_known_points() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        // 18% grey encodes to about 0.4614 (118/255).
+        assert!((srgb_encode(0.18) - 0.461_356).abs() < 1e-4);
+        assert!((srgb_encode(0.002) - 0.02584).abs() < 1e-6); // linear toe
+        for i in 0..=100 {
+            let x = i as f32 / 100.0;
+            assert!((srgb_decode(srgb_encode(x)) - x).abs() < 1e-5);
+        }
+        assert_eq!(srgb_encode(7.0), srgb_encode(1.0)); // clamped
+    }
+
+    #[test]
+    fn unknown_extension_is_rejected() {
+        assert!(OutputFormat::from_path(Path::new("a.jpg"), false).is_err());
+        assert!(OutputFormat::from_path(Path::new("a"), false).is_err());
+        assert_eq!(
+            OutputFormat::from_path(Path::new("a.PNG"), true).unwrap(),
+            OutputFormat::Png16
+        );
+    }
+}

@@ -1,0 +1,101 @@
+//! `RenderScene`: the flat, read-only frame data every hot loop reads.
+//!
+//! Positions are relative to `origin` (the camera, a floating origin) and in
+//! f32; the ECS world is never touched while rays are in flight.
+
+use std::sync::Arc;
+
+use glam::{Affine3A, DVec3, Mat3A, Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::CwBvh;
+
+use crate::scene::components::Material;
+use crate::systems::plan::FramePlan;
+
+/// A mesh's bottom-level acceleration structure, built once per mesh and
+/// shared by every instance of it.
+#[derive(Debug)]
+pub struct Blas {
+    pub bvh: CwBvh,
+    /// Triangle vertices in BVH primitive order (local space).
+    pub triangles: Vec<[Vec3A; 3]>,
+    /// Vertex normals in the same order, when the mesh has them.
+    pub normals: Option<Vec<[Vec3A; 3]>>,
+    pub bounds: Aabb,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InstanceShape {
+    Sphere {
+        radius: f32,
+    },
+    Quad {
+        half_x: f32,
+        half_z: f32,
+    },
+    Plane,
+    /// Index into `RenderScene::meshes`.
+    Mesh(u32),
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Instance {
+    pub shape: InstanceShape,
+    /// Local to render space (world minus `origin`).
+    pub to_world: Affine3A,
+    pub to_local: Affine3A,
+    /// Inverse transpose of `to_world`'s linear part, for normals.
+    pub normal_to_world: Mat3A,
+    pub material: u32,
+}
+
+/// A light in render space. Zero-power lights never get here (the plan
+/// drops them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RenderLight {
+    /// `to_light` is the unit direction towards the light.
+    Directional {
+        to_light: Vec3A,
+        irradiance: Vec3,
+    },
+    Point {
+        position: Vec3A,
+        intensity: Vec3,
+    },
+    Spot {
+        position: Vec3A,
+        /// Unit direction the spot points along.
+        direction: Vec3A,
+        intensity: Vec3,
+        cos_inner: f32,
+        cos_outer: f32,
+    },
+}
+
+/// Camera basis for CONVENTIONS' ray formula, scaled by the field of view:
+/// `d = normalize(forward + (2s - 1) right + (1 - 2t) up)`.
+#[derive(Clone, Copy, Debug)]
+pub struct CameraRays {
+    pub forward: Vec3A,
+    /// `tan(vfov / 2) * (W / H) * r`.
+    pub right: Vec3A,
+    /// `tan(vfov / 2) * u`.
+    pub up: Vec3A,
+}
+
+pub struct RenderScene {
+    /// World position of render space's origin (the camera position).
+    pub origin: DVec3,
+    pub camera: CameraRays,
+    /// Bounded instances first, in TLAS primitive order, then unbounded ones.
+    pub instances: Vec<Instance>,
+    /// How many of `instances` the TLAS holds.
+    pub bounded_count: u32,
+    pub tlas: CwBvh,
+    pub meshes: Vec<Arc<Blas>>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<RenderLight>,
+    pub background: Vec3,
+    pub ambient_light: Vec3,
+    pub plan: FramePlan,
+}

@@ -1,0 +1,177 @@
+//! Acceleration structures: one BLAS per mesh (built once and cached on the
+//! mesh entity), and a TLAS over the bounded instances in render space.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::{DAffine3, DVec3, Vec3A};
+use hecs::{Entity, World};
+use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
+use obvhs::triangle::Triangle;
+
+use crate::render::scene::Blas;
+use crate::scene::components::{GlobalTransform, MeshGeometry, Shape};
+
+/// The cached BLAS of a mesh entity.
+pub struct BlasHandle(pub Arc<Blas>);
+
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AccelStats {
+    /// BLAS built this frame (0 when every mesh was cached).
+    pub blas_builds: u32,
+    pub blas_time: Duration,
+    pub tlas_instances: u32,
+    pub tlas_time: Duration,
+}
+
+impl AccelStats {
+    pub fn total_time(&self) -> Duration {
+        self.blas_time + self.tlas_time
+    }
+}
+
+/// The frame's TLAS and the instance order it was built over.
+pub struct AccelFrame {
+    pub tlas: CwBvh,
+    /// Entities in TLAS primitive order.
+    pub bounded: Vec<Entity>,
+    /// Infinite planes: tested by every ray, outside the TLAS.
+    pub unbounded: Vec<Entity>,
+    pub stats: AccelStats,
+}
+
+const BUILD: BvhBuildParams = BvhBuildParams::medium_build();
+
+/// Builds the BLAS of a mesh: triangles reordered to BVH primitive order so
+/// that a primitive id indexes them directly.
+pub fn build_blas(mesh: &MeshGeometry) -> Blas {
+    let tris: Vec<Triangle> = mesh
+        .indices
+        .iter()
+        .map(|&[a, b, c]| Triangle {
+            v0: mesh.positions[a as usize].into(),
+            v1: mesh.positions[b as usize].into(),
+            v2: mesh.positions[c as usize].into(),
+        })
+        .collect();
+    let bvh = build_cwbvh_from_tris(&tris, BUILD, &mut Duration::default());
+    let triangles = bvh
+        .primitive_indices
+        .iter()
+        .map(|&i| {
+            let t = &tris[i as usize];
+            [t.v0, t.v1, t.v2]
+        })
+        .collect();
+    let normals = mesh.normals.as_ref().map(|n| {
+        bvh.primitive_indices
+            .iter()
+            .map(|&i| mesh.indices[i as usize].map(|v| Vec3A::from(n[v as usize])))
+            .collect()
+    });
+    let mut bounds = Aabb::empty();
+    for p in &mesh.positions {
+        bounds.extend((*p).into());
+    }
+    Blas {
+        bvh,
+        triangles,
+        normals,
+        bounds,
+    }
+}
+
+/// Local-space bounds of a bounded shape.
+fn local_bounds(shape: &Shape, world: &World) -> Option<Aabb> {
+    match *shape {
+        Shape::Sphere { radius } => Some(Aabb::new(Vec3A::splat(-radius), Vec3A::splat(radius))),
+        Shape::Quad { half_x, half_z } => Some(Aabb::new(
+            Vec3A::new(-half_x, 0.0, -half_z),
+            Vec3A::new(half_x, 0.0, half_z),
+        )),
+        Shape::Plane => None,
+        Shape::Mesh(mesh) => world.get::<&BlasHandle>(mesh).ok().map(|b| b.0.bounds),
+    }
+}
+
+/// Bounds of `local` under `m` (render space), widened by one ulp-scale
+/// margin so the f32 rounding of the corners cannot shrink them.
+fn transformed_bounds(local: Aabb, m: &DAffine3) -> Aabb {
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = DVec3::splat(f64::NEG_INFINITY);
+    for i in 0..8 {
+        let c = DVec3::new(
+            if i & 1 == 0 { local.min.x } else { local.max.x } as f64,
+            if i & 2 == 0 { local.min.y } else { local.max.y } as f64,
+            if i & 4 == 0 { local.min.z } else { local.max.z } as f64,
+        );
+        let p = m.transform_point3(c);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let pad = (lo.abs().max(hi.abs())) * (f32::EPSILON as f64);
+    Aabb::new((lo - pad).as_vec3().into(), (hi + pad).as_vec3().into())
+}
+
+/// Builds missing BLAS and this frame's TLAS, in render space centred on
+/// `origin`.
+pub fn sync_accel(world: &mut World, origin: DVec3) -> AccelFrame {
+    let mut stats = AccelStats::default();
+
+    let start = Instant::now();
+    let missing: Vec<Entity> = world
+        .query::<(Entity, &MeshGeometry)>()
+        .without::<&BlasHandle>()
+        .iter()
+        .map(|(e, _)| e)
+        .collect();
+    for entity in missing {
+        let blas = {
+            let mesh = world.get::<&MeshGeometry>(entity).expect("queried above");
+            build_blas(&mesh)
+        };
+        world
+            .insert_one(entity, BlasHandle(Arc::new(blas)))
+            .expect("entity exists");
+        stats.blas_builds += 1;
+    }
+    stats.blas_time = start.elapsed();
+
+    let start = Instant::now();
+    let to_render = DAffine3::from_translation(-origin);
+    let mut bounded = Vec::new();
+    let mut unbounded = Vec::new();
+    let mut boxes = Vec::new();
+    for (entity, shape, global) in world.query::<(Entity, &Shape, &GlobalTransform)>().iter() {
+        match local_bounds(shape, world) {
+            Some(local) => {
+                boxes.push(transformed_bounds(local, &(to_render * global.0)));
+                bounded.push(entity);
+            }
+            None => unbounded.push(entity),
+        }
+    }
+    // Entity ids order the instances, so the frame is deterministic.
+    let mut order: Vec<usize> = (0..bounded.len()).collect();
+    order.sort_by_key(|&i| bounded[i].to_bits());
+    let bounded: Vec<Entity> = order.iter().map(|&i| bounded[i]).collect();
+    let boxes: Vec<Aabb> = order.iter().map(|&i| boxes[i]).collect();
+    unbounded.sort_by_key(|e| e.to_bits());
+
+    let tlas = if boxes.is_empty() {
+        CwBvh::default()
+    } else {
+        build_cwbvh(&boxes, BUILD, &mut Duration::default())
+    };
+    stats.tlas_instances = bounded.len() as u32;
+    stats.tlas_time = start.elapsed();
+    AccelFrame {
+        tlas,
+        bounded,
+        unbounded,
+        stats,
+    }
+}
