@@ -228,24 +228,26 @@ pub fn shade(
     let mut kr = m.reflect;
     let mut kt = m.transmit;
     let mut refracted_dir = None;
-    if m.fresnel || kt != Vec3::ZERO {
+    if m.fresnel || m.transmits() {
         // Entering through the outward normal's side, or leaving.
         let eta = if front { 1.0 / m.ior } else { m.ior };
-        if m.fresnel {
+        refracted_dir = if m.transmits() {
+            refract(d, ns, eta)
+        } else {
+            None
+        };
+        if m.transmits() && refracted_dir.is_none() {
+            // Total internal reflection: kt's share is reflected (with
+            // Fresnel on, F = 1 and the reflection is the tint alone).
+            stats.total_internal_reflections += 1;
+            if !m.fresnel {
+                kr += kt;
+            }
+            kt = Vec3::ZERO;
+        } else if m.fresnel {
             let f = fresnel_dielectric(-d.dot(ns), eta);
             kr *= f;
             kt *= 1.0 - f;
-        }
-        if kt != Vec3::ZERO {
-            match refract(d, ns, eta) {
-                Some(t) => refracted_dir = Some(t),
-                None => {
-                    // Total internal reflection: kt's share is reflected.
-                    stats.total_internal_reflections += 1;
-                    kr += kt;
-                    kt = Vec3::ZERO;
-                }
-            }
         }
     }
     let reflected = (kr != Vec3::ZERO).then(|| {

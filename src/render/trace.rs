@@ -43,12 +43,21 @@ fn valid_ray(o: Vec3A, d: Vec3A) -> bool {
     o.is_finite() && d.is_finite() && d != Vec3A::ZERO
 }
 
+/// The obvhs ray for a traversal. obvhs orders each slab by
+/// `direction < 0.0` but inverts the direction with the sign of `-0.0`, so a
+/// negative-zero component inverts that slab and the box is missed: adding
+/// `+0.0` turns every `-0.0` into `+0.0` and changes nothing else.
+#[inline(always)]
+fn bvh_ray(o: Vec3A, d: Vec3A, t_max: f32) -> Ray {
+    Ray::new(o, d + Vec3A::ZERO, 0.0, t_max)
+}
+
 /// Closest triangle of `blas` along a local ray, or `None`.
 #[inline]
 fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
-    let mut ray = Ray::new(o, d, 0.0, t_max);
+    let mut ray = bvh_ray(o, d, t_max);
     let mut best = None;
-    let mut state = blas.bvh.new_traversal(d);
+    let mut state = blas.bvh.new_traversal(ray.direction);
     let mut node;
     traverse!(
         blas.bvh,
@@ -69,8 +78,8 @@ fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32
 /// Whether any triangle of `blas` is hit before `t_max`.
 #[inline]
 fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
-    let ray = Ray::new(o, d, 0.0, t_max);
-    let mut state = blas.bvh.new_traversal(d);
+    let ray = bvh_ray(o, d, t_max);
+    let mut state = blas.bvh.new_traversal(ray.direction);
     let mut node;
     let mut hit = false;
     'search: {
@@ -153,8 +162,8 @@ pub fn intersect(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
         record(i, h, &mut best);
     }
     let tlas = &scene.tlas;
-    let mut ray = Ray::new(o, d, 0.0, best);
-    let mut state = tlas.new_traversal(d);
+    let mut ray = bvh_ray(o, d, best);
+    let mut state = tlas.new_traversal(ray.direction);
     let mut node;
     traverse!(
         tlas,
@@ -182,8 +191,8 @@ pub fn occluded(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
         }
     }
     let tlas = &scene.tlas;
-    let ray = Ray::new(o, d, 0.0, t_max);
-    let mut state = tlas.new_traversal(d);
+    let ray = bvh_ray(o, d, t_max);
+    let mut state = tlas.new_traversal(ray.direction);
     let mut node;
     let mut blocked = false;
     'search: {

@@ -1,0 +1,278 @@
+//! The whole pipeline against independent answers: a hand-computed pixel,
+//! the recursive reference integrator, thread-count determinism, and the
+//! frame plan's skipping.
+
+mod common;
+
+use glam::{DVec3, Vec3};
+use wavetrace::render::reference::render_recursive;
+use wavetrace::render::render_frame;
+use wavetrace::{parse_scene, render_scene};
+
+/// f64 ray/sphere test: nearest positive t.
+fn sphere_t(o: DVec3, d: DVec3, c: DVec3, r: f64) -> Option<f64> {
+    let oc = o - c;
+    let b = oc.dot(d);
+    let disc = b * b - (oc.length_squared() - r * r);
+    if disc < 0.0 {
+        return None;
+    }
+    let s = disc.sqrt();
+    [-b - s, -b + s].into_iter().find(|&t| t > 1e-9)
+}
+
+#[test]
+fn lit_ground_pixel_equals_lambert_by_hand() {
+    let mut scene = common::scene("whitted.ron");
+    let frame = render_scene(&mut scene, &|_| {});
+    let (w, h) = (640.0f64, 480.0f64);
+
+    // CONVENTIONS' camera, in f64.
+    let pos = DVec3::new(0.0, 1.6, -5.0);
+    let f = (DVec3::new(0.0, 0.9, 0.0) - pos).normalize();
+    let r = f.cross(DVec3::Y).normalize();
+    let u = r.cross(f);
+    let tan = 20f64.to_radians().tan();
+    let l = DVec3::new(-0.4, 1.0, -0.6).normalize();
+    let spheres = [
+        (DVec3::new(-0.9, 1.0, 1.2), 1.0),
+        (DVec3::new(0.8, 0.75, -0.6), 0.75),
+    ];
+
+    let mut checked = 0;
+    for py in (250..480).step_by(23) {
+        for px in (3..640).step_by(37) {
+            let s = (px as f64 + 0.5) / w;
+            let t = (py as f64 + 0.5) / h;
+            let d =
+                (f + (2.0 * s - 1.0) * tan * (w / h) * r + (1.0 - 2.0 * t) * tan * u).normalize();
+            let tg = -pos.y / d.y;
+            if tg <= 0.0 {
+                continue;
+            }
+            let p = pos + tg * d;
+            let blocked_view = spheres
+                .iter()
+                .any(|&(c, rad)| sphere_t(pos, d, c, rad).is_some_and(|ts| ts < tg));
+            let shadowed = spheres
+                .iter()
+                .any(|&(c, rad)| sphere_t(p, l, c, rad).is_some());
+            // Stay a safe distance from checker edges and the square's rim.
+            let near_edge = |v: f64| (v - v.round()).abs() < 0.02;
+            if blocked_view
+                || shadowed
+                || near_edge(p.x)
+                || near_edge(p.z)
+                || p.x.abs() > 20.0
+                || p.z.abs() > 20.0
+            {
+                continue;
+            }
+            let even = (p.x.floor() + p.z.floor()) as i64 % 2 == 0;
+            let albedo = if even {
+                DVec3::new(0.75, 0.08, 0.05)
+            } else {
+                DVec3::new(0.85, 0.75, 0.10)
+            };
+            let expected = albedo / std::f64::consts::PI * 3.0 * l.y; // n = +y
+            let got = frame.film.get(px, py).as_dvec3();
+            assert!(
+                (got - expected).abs().max_element() < 1e-5,
+                "pixel ({px}, {py}): {got} vs {expected}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 40, "only {checked} pixels checked");
+}
+
+#[test]
+fn waves_match_recursive_reference_on_every_scene() {
+    let files = common::scenes_dir_files();
+    assert!(files.len() >= 4, "{files:?}");
+    for file in files {
+        let mut scene = wavetrace::load_scene(&file).unwrap();
+        scene.settings.width = 96;
+        scene.settings.height = 72;
+        scene.settings.samples_per_pixel = 4;
+        let rs = common::extract(&mut scene);
+        let (waves, _) = render_frame(&rs, &scene.settings, &|_| {});
+        let recursive = render_recursive(&rs, &scene.settings);
+        let max = waves
+            .pixels
+            .iter()
+            .zip(&recursive.pixels)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0f32, f32::max);
+        assert!(max < 1e-5, "{}: max difference {max}", file.display());
+        // And the image is not trivially black.
+        assert!(
+            waves.pixels.iter().any(|p| p.max_element() > 0.05),
+            "{}",
+            file.display()
+        );
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_identical_bits() {
+    let render_with = |threads: usize| {
+        let mut scene = common::scene("glass_floor.ron");
+        scene.settings.width = 160;
+        scene.settings.height = 120;
+        scene.settings.samples_per_pixel = 4;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| render_scene(&mut scene, &|_| {}))
+    };
+    let a = render_with(1);
+    let b = render_with(2);
+    let bits = |f: &wavetrace::Film| -> Vec<[u32; 3]> {
+        f.pixels
+            .iter()
+            .map(|p| p.to_array().map(f32::to_bits))
+            .collect()
+    };
+    assert_eq!(bits(&a.film), bits(&b.film));
+    assert_eq!(a.stats, b.stats);
+}
+
+const BASE: &str = r#"Scene(
+    camera: (position: (0.0, 1.0, -4.0), look_at: (0.0, 0.5, 0.0)),
+    render: (width: 48, height: 36),
+    materials: { M },
+    lights: [ L ],
+    objects: [
+        (name: "floor", shape: Quad(half_size: (5.0, 5.0)), material: "a"),
+        (name: "ball", shape: Sphere(radius: 0.5), material: "a", transform: (translation: (0.0, 0.5, 0.0))),
+    ],
+)"#;
+
+fn stats_for(
+    materials: &str,
+    lights: &str,
+) -> (
+    wavetrace::RenderStats,
+    wavetrace::render::scene::RenderScene,
+) {
+    let text = BASE.replace("M", materials).replace("L", lights);
+    let mut scene = parse_scene(&text, std::path::Path::new("inline.ron")).unwrap();
+    let rs = common::extract(&mut scene);
+    let (_, stats) = render_frame(&rs, &scene.settings, &|_| {});
+    (stats, rs)
+}
+
+/// Camera rays of the test scene that hit something.
+fn camera_hits(rs: &wavetrace::render::scene::RenderScene) -> u64 {
+    use wavetrace::render::{camera, trace};
+    let mut hits = 0;
+    for y in 0..36 {
+        for x in 0..48 {
+            let d = camera::direction(
+                &rs.camera,
+                x as f32 + 0.5,
+                y as f32 + 0.5,
+                1.0 / 48.0,
+                1.0 / 36.0,
+            );
+            hits += trace::intersect(rs, glam::Vec3A::ZERO, d, f32::INFINITY).is_hit() as u64;
+        }
+    }
+    hits
+}
+
+#[test]
+fn plan_skips_waves_the_scene_does_not_need() {
+    // Pure Lambert, no lights: no shadow, reflection or refraction rays.
+    let (s, rs) = stats_for(r#""a": (albedo: (0.5, 0.5, 0.5))"#, "");
+    assert!(!rs.plan.shadow_wave && !rs.plan.reflection_wave && !rs.plan.refraction_wave);
+    assert_eq!(s.camera_rays, 48 * 36);
+    assert_eq!(s.shadow_rays + s.reflection_rays + s.refraction_rays, 0);
+
+    // A zero-power light is dropped by the plan: still no shadow rays.
+    let (s, rs) = stats_for(
+        r#""a": (albedo: (0.5, 0.5, 0.5))"#,
+        "Point(position: (0.0, 3.0, 0.0), intensity: (0.0, 0.0, 0.0))",
+    );
+    assert_eq!((rs.lights.len(), rs.plan.dark_lights), (0, 1));
+    assert_eq!(s.shadow_rays, 0);
+
+    // A light below the floor lights only the ball's underside: every floor
+    // hit skips it as "behind", and each ball hit facing it is traced.
+    let (s, rs) = stats_for(
+        r#""a": (albedo: (0.5, 0.5, 0.5))"#,
+        "Directional(direction: (0.0, 1.0, 0.0), irradiance: (1.0, 1.0, 1.0))",
+    );
+    assert!(s.shadow_rays > 0 && s.shadow_skipped_behind > 10 * s.shadow_rays);
+    assert_eq!(
+        s.shadow_rays, s.shadow_occluded,
+        "the floor blocks all of them"
+    );
+    assert_eq!(s.shadow_rays + s.shadow_skipped_behind, camera_hits(&rs));
+
+    // A mirror-only scene: reflections but no refraction, no shadow rays.
+    let (s, rs) = stats_for(
+        r#""a": (diffuse: 0.0, reflect: (0.5, 0.5, 0.5))"#,
+        "Point(position: (0.0, 3.0, 0.0), intensity: (1.0, 1.0, 1.0))",
+    );
+    assert!(rs.plan.reflection_wave && !rs.plan.refraction_wave && !rs.plan.shadow_wave);
+    assert!(s.reflection_rays > 0);
+    assert_eq!(s.refraction_rays + s.shadow_rays, 0);
+}
+
+#[test]
+fn weight_culling_is_a_setting_and_is_counted() {
+    let text = BASE
+        .replace("M", r#""a": (diffuse: 0.0, reflect: (0.3, 0.3, 0.3))"#)
+        .replace("L", "");
+    let mut scene = parse_scene(&text, std::path::Path::new("inline.ron")).unwrap();
+    scene.settings.max_depth = 30;
+    scene.settings.min_weight = 0.01; // 0.3^4 = 0.0081 < 0.01: depth 4 is culled
+    let rs = common::extract(&mut scene);
+    let (_, culled) = render_frame(&rs, &scene.settings, &|_| {});
+    assert!(culled.culled_weight > 0);
+    assert_eq!(culled.culled_depth, 0);
+    scene.settings.min_weight = 0.0;
+    let (_, all) = render_frame(&rs, &scene.settings, &|_| {});
+    assert_eq!(all.culled_weight, 0);
+    assert!(all.reflection_rays > culled.reflection_rays);
+}
+
+#[test]
+fn background_fills_misses_and_emission_is_added() {
+    let text = r#"Scene(
+        camera: (position: (0.0, 0.0, -5.0), look_at: (0.0, 0.0, 0.0)),
+        render: (width: 9, height: 9),
+        background: (0.1, 0.2, 0.3),
+        materials: { "glow": (diffuse: 0.0, emission: (2.0, 1.0, 0.5)) },
+        objects: [ (shape: Sphere(radius: 1.0), material: "glow") ],
+    )"#;
+    let mut scene = parse_scene(text, std::path::Path::new("inline.ron")).unwrap();
+    let frame = render_scene(&mut scene, &|_| {});
+    assert_eq!(frame.film.get(0, 0), Vec3::new(0.1, 0.2, 0.3));
+    assert_eq!(frame.film.get(4, 4), Vec3::new(2.0, 1.0, 0.5));
+}
+
+#[test]
+fn negative_zero_direction_components_still_hit() {
+    // obvhs orders slabs by `d < 0` but inverts -0.0 to -inf: a ray straight
+    // down with -0.0 x and z once missed a zero-thickness floor's box.
+    use wavetrace::render::trace::{intersect, occluded};
+    let text = BASE
+        .replace("M", r#""a": (albedo: (0.5, 0.5, 0.5))"#)
+        .replace("L", "");
+    let mut scene = parse_scene(&text, std::path::Path::new("inline.ron")).unwrap();
+    let rs = common::extract(&mut scene);
+    // 2 units in front of the ball, 1 above the floor, in render space.
+    let o = glam::Vec3A::new(2.0, 0.0, 4.0);
+    for d in [
+        glam::Vec3A::new(-0.0, -1.0, -0.0),
+        glam::Vec3A::new(0.0, -1.0, 0.0),
+    ] {
+        let h = intersect(&rs, o, d, f32::INFINITY);
+        assert!(h.is_hit() && (h.t - 1.0).abs() < 1e-6, "{d}: {h:?}");
+        assert!(occluded(&rs, o, d, f32::INFINITY), "{d}");
+    }
+}
