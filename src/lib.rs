@@ -46,6 +46,8 @@ pub struct Frame {
     pub film: Film,
     pub stats: RenderStats,
     pub accel: AccelStats,
+    /// What the planner decided this frame needs.
+    pub plan: systems::plan::FramePlan,
     /// Systems (transforms, BVH, plan, extract).
     pub systems_time: Duration,
     /// Tracing and shading.
@@ -65,6 +67,7 @@ pub fn render_scene(scene: &mut Scene, progress: &(dyn Fn(u64) + Sync)) -> Frame
         film,
         stats,
         accel,
+        plan: render_scene.plan.clone(),
         systems_time,
         render_time: start.elapsed(),
     }

@@ -147,6 +147,22 @@ fn render(args: RenderArgs) -> Result<(), Error> {
             frame.accel.tlas_instances,
             frame.render_time.as_secs_f64()
         );
+        let plan = &frame.plan;
+        let waves: Vec<&str> = [
+            (plan.shadow_wave, "shadow"),
+            (plan.reflection_wave, "reflection"),
+            (plan.refraction_wave, "refraction"),
+        ]
+        .iter()
+        .filter_map(|&(on, name)| on.then_some(name))
+        .collect();
+        eprintln!(
+            "planned waves: camera{}{}  ({} lights, {} dropped with zero power)",
+            if waves.is_empty() { "" } else { ", " },
+            waves.join(", "),
+            plan.lights.len(),
+            plan.dark_lights
+        );
         eprintln!("{}", frame.stats);
         eprintln!(
             "{:.2} Mrays/s",

@@ -1,0 +1,248 @@
+//! The `wavetrace` binary: good renders write the requested format, bad
+//! input is reported with file, line and field, exits non-zero, and writes
+//! no image.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wavetrace"))
+}
+
+/// A fresh, empty scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("wavetrace-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn render(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    bin()
+        .arg("render")
+        .arg(scene)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+const GOOD: &str = r#"Scene(
+    camera: (position: (0.0, 1.0, -4.0), look_at: (0.0, 0.5, 0.0)),
+    render: (width: 32, height: 24),
+    materials: {
+        "matte": (albedo: (0.5, 0.5, 0.5)),
+    },
+    lights: [
+        Directional(direction: (0.0, -1.0, 0.2), irradiance: (1.0, 1.0, 1.0)),
+    ],
+    objects: [
+        (name: "floor", shape: Quad(half_size: (5.0, 5.0)), material: "matte"),
+        (name: "ball", shape: Sphere(radius: 0.5), material: "matte", transform: (translation: (0.0, 0.5, 0.0))),
+    ],
+)
+"#;
+
+/// Renders `GOOD` with `from` replaced by `to`; asserts failure, that stderr
+/// names the file, the line and every one of `needles`, and that no image
+/// (nor a temporary file) was left behind.
+fn expect_error(name: &str, from: &str, to: &str, needles: &[&str], line: usize) {
+    assert!(GOOD.contains(from), "{from}");
+    let dir = scratch(name);
+    let scene = dir.join("bad.ron");
+    std::fs::write(&scene, GOOD.replacen(from, to, 1)).unwrap();
+    let out = dir.join("out.png");
+    let o = render(&scene, &out, &["--quiet"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{name}: succeeded");
+    assert!(
+        err.contains(&format!("bad.ron:{line}")),
+        "{name}: no line {line} in: {err}"
+    );
+    for n in needles {
+        assert!(err.contains(n), "{name}: no `{n}` in: {err}");
+    }
+    assert!(!err.contains("panicked"), "{name}: {err}");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n != "bad.ron")
+        .collect();
+    assert!(left.is_empty(), "{name}: left {left:?}");
+}
+
+#[test]
+fn malformed_ron_names_line_and_column() {
+    // Line 8 loses its closing parenthesis; the parser notices on line 9,
+    // column 5, where `]` stands instead of another field.
+    expect_error(
+        "malformed",
+        "irradiance: (1.0, 1.0, 1.0)),",
+        "irradiance: (1.0, 1.0, 1.0),",
+        &["bad.ron:9:5:", "Expected identifier"],
+        9,
+    );
+}
+
+#[test]
+fn unknown_field_is_an_error() {
+    expect_error(
+        "unknown-field",
+        "(albedo: (0.5, 0.5, 0.5))",
+        "(albedo: (0.5, 0.5, 0.5), shiny: 2.0)",
+        &["shiny"],
+        5,
+    );
+}
+
+#[test]
+fn unknown_material_names_object_and_field() {
+    expect_error(
+        "unknown-material",
+        r#"material: "matte", transform"#,
+        r#"material: "chrome", transform"#,
+        &["object \"ball\"", "material", "chrome", "matte"],
+        12,
+    );
+}
+
+#[test]
+fn negative_radius_names_object_and_field() {
+    expect_error(
+        "negative-radius",
+        "radius: 0.5",
+        "radius: -0.5",
+        &["object \"ball\"", "radius"],
+        12,
+    );
+}
+
+#[test]
+fn nan_is_rejected() {
+    expect_error(
+        "nan",
+        "radius: 0.5",
+        "radius: NaN",
+        &["object \"ball\"", "radius", "finite"],
+        12,
+    );
+    expect_error(
+        "inf",
+        "irradiance: (1.0, 1.0, 1.0)",
+        "irradiance: (1.0, inf, 1.0)",
+        &["light 0", "irradiance", "finite"],
+        8,
+    );
+}
+
+#[test]
+fn other_semantic_errors() {
+    expect_error(
+        "zero-direction",
+        "direction: (0.0, -1.0, 0.2)",
+        "direction: (0.0, 0.0, 0.0)",
+        &["light 0", "direction", "non-zero"],
+        8,
+    );
+    expect_error(
+        "ior",
+        "(albedo: (0.5, 0.5, 0.5))",
+        "(albedo: (0.5, 0.5, 0.5), ior: 0.5)",
+        &["material \"matte\"", "ior"],
+        5,
+    );
+    expect_error(
+        "zero-area-quad",
+        "half_size: (5.0, 5.0)",
+        "half_size: (5.0, 0.0)",
+        &["object \"floor\"", "half_size"],
+        11,
+    );
+    expect_error(
+        "spp",
+        "height: 24)",
+        "height: 24, samples_per_pixel: 5)",
+        &["samples_per_pixel", "square"],
+        3,
+    );
+}
+
+#[test]
+fn missing_scene_and_bad_output_fail_cleanly() {
+    let dir = scratch("missing");
+    let o = render(&dir.join("nope.ron"), &dir.join("x.png"), &["-q"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope.ron"));
+
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let o = render(&scene, &dir.join("x.jpg"), &["-q"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("extension"));
+    let o = render(&scene, &dir.join("no/such/dir/x.png"), &["-q"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
+}
+
+#[test]
+fn renders_every_format_with_overrides_and_a_summary() {
+    let dir = scratch("formats");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    for (name, extra) in [
+        ("a.png", vec![]),
+        ("b.png", vec!["--png16"]),
+        ("c.exr", vec![]),
+        ("d.hdr", vec![]),
+    ] {
+        let out = dir.join(name);
+        let mut args = vec![
+            "--width",
+            "20",
+            "--height",
+            "10",
+            "--spp",
+            "4",
+            "--threads",
+            "2",
+        ];
+        args.extend(extra);
+        let o = render(&scene, &out, &args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{name}: {err}");
+        assert!(
+            err.contains("Mrays/s") && err.contains("BVH build"),
+            "{err}"
+        );
+        let img = image::open(&out).unwrap();
+        assert_eq!((img.width(), img.height()), (20, 10), "{name}");
+        let depth16 = matches!(img.color(), image::ColorType::Rgb16);
+        assert_eq!(depth16, name == "b.png", "{name}: {:?}", img.color());
+    }
+    // 20x10 at 4 spp = 800 camera rays, as the summary says.
+    let o = render(
+        &scene,
+        &dir.join("e.png"),
+        &["--width", "20", "--height", "10", "--spp", "4"],
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("camera 800"));
+}
+
+#[test]
+fn shipped_scene_renders_from_the_command_line() {
+    let dir = scratch("shipped");
+    let out = dir.join("whitted.png");
+    let scene = common::repo().join("scenes/whitted.ron");
+    let o = render(&scene, &out, &["--width", "64", "--height", "48", "-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stderr.is_empty(), "--quiet prints nothing");
+    let img = image::open(&out).unwrap().into_rgb8();
+    // Top-left pixel is the sky: background (0.05, 0.12, 0.35) in sRGB.
+    let sky = img.get_pixel(0, 0).0;
+    let expect =
+        [0.05f32, 0.12, 0.35].map(|v| (wavetrace::image_io::srgb_encode(v) * 255.0 + 0.5) as u8);
+    assert_eq!(sky, expect);
+}
