@@ -2,11 +2,12 @@
 //! through obvhs' CWBVH traversal (TLAS over instances, a BLAS per mesh)
 //! with this crate's own primitive tests.
 
-use glam::{UVec2, Vec3A};
-use obvhs::ray::Ray;
+use glam::{UVec2, Vec3A, Vec4};
+use obvhs::cwbvh::node::{CwBvhNode, extract_byte64};
 use obvhs::traverse;
 
 use super::scene::{Blas, Instance, InstanceShape, RenderScene};
+use crate::geom::float::gamma;
 use crate::geom::intersect;
 use crate::geom::offset::transform_ray;
 
@@ -43,31 +44,135 @@ fn valid_ray(o: Vec3A, d: Vec3A) -> bool {
     o.is_finite() && d.is_finite() && d != Vec3A::ZERO
 }
 
-/// The obvhs ray for a traversal. obvhs orders each slab by
-/// `direction < 0.0` but inverts the direction with the sign of `-0.0`, so a
-/// negative-zero component inverts that slab and the box is missed: adding
-/// `+0.0` turns every `-0.0` into `+0.0` and changes nothing else.
+/// A ray prepared for conservative box tests.
+///
+/// obvhs' stock CWBVH node test clamps `1/d` at `1/f32::EPSILON` (so rays
+/// within ~1e-7 of axis-parallel, e.g. grazing a floor, see boxes in the
+/// wrong place), starts every slab at an absolute `t = 1e-4` (so geometry
+/// closer than that is missed, whatever the scene's scale), orders slabs by
+/// `d < 0` while inverting `-0.0` to `-inf`, and does not widen the slab
+/// interval for rounding. [`node_hits`] fixes all four.
+#[derive(Clone, Copy, Debug)]
+pub struct BoxRay {
+    pub origin: Vec3A,
+    /// `1 / d`, clamped to `+-1e30`: finite, so no `0 * inf` NaN can arise.
+    pub inv_dir: Vec3A,
+    /// Direction with `-0.0` made `+0.0`, for the traversal order.
+    pub dir: Vec3A,
+    pub t_max: f32,
+}
+
+/// Largest magnitude used for `1/d`: a zero direction component behaves as
+/// one of 1e-30, so the slab test never multiplies zero by infinity.
+const INV_DIR_LIMIT: f32 = 1e30;
+
+impl BoxRay {
+    #[inline(always)]
+    pub fn new(o: Vec3A, d: Vec3A, t_max: f32) -> Self {
+        let dir = d + Vec3A::ZERO;
+        let inv_dir = dir
+            .recip()
+            .clamp(Vec3A::splat(-INV_DIR_LIMIT), Vec3A::splat(INV_DIR_LIMIT));
+        Self {
+            origin: o,
+            inv_dir,
+            dir,
+            t_max,
+        }
+    }
+}
+
+/// Conservative ray/child-box test for one CWBVH node; returns obvhs' hit
+/// mask (inner-node bits in the high byte, leaf primitive bits below).
+///
+/// Child planes are decoded as `p + q * extent`, widened outward by the one
+/// rounding that decoding can make, and the slab interval's far end is
+/// widened by `1 + 2 gamma(3)` (Ize 2013; pbrt-v4's `Bounds3::IntersectP`),
+/// so a ray that hits a triangle inside a child is never culled by it.
 #[inline(always)]
-fn bvh_ray(o: Vec3A, d: Vec3A, t_max: f32) -> Ray {
-    Ray::new(o, d + Vec3A::ZERO, 0.0, t_max)
+pub fn node_hits(node: &CwBvhNode, ray: &BoxRay, oct_inv4: u32) -> u32 {
+    const WIDEN_FAR: f32 = 1.0 + 2.0 * gamma(3);
+    const PLANE_ULP: f32 = f32::EPSILON; // > one rounding of p + q * e
+    let ext = node.compute_extent();
+    let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
+    let mut hit_mask = 0;
+    for half in 0..2 {
+        let q = |v: &[u8; 8]| {
+            let i = half * 4;
+            Vec4::new(
+                v[i] as f32,
+                v[i + 1] as f32,
+                v[i + 2] as f32,
+                v[i + 3] as f32,
+            )
+        };
+        let slab = |lo: &[u8; 8], hi: &[u8; 8], p: f32, e: f32, o: f32, inv: f32| {
+            let lo = Vec4::splat(p) + q(lo) * e;
+            let hi = Vec4::splat(p) + q(hi) * e;
+            let lo = lo - lo.abs() * PLANE_ULP;
+            let hi = hi + hi.abs() * PLANE_ULP;
+            let t_lo = (lo - Vec4::splat(o)) * inv;
+            let t_hi = (hi - Vec4::splat(o)) * inv;
+            if inv < 0.0 {
+                (t_hi, t_lo)
+            } else {
+                (t_lo, t_hi)
+            }
+        };
+        let (nx, fx) = slab(
+            &node.child_min_x,
+            &node.child_max_x,
+            node.p.x,
+            ext.x,
+            ray.origin.x,
+            ray.inv_dir.x,
+        );
+        let (ny, fy) = slab(
+            &node.child_min_y,
+            &node.child_max_y,
+            node.p.y,
+            ext.y,
+            ray.origin.y,
+            ray.inv_dir.y,
+        );
+        let (nz, fz) = slab(
+            &node.child_min_z,
+            &node.child_max_z,
+            node.p.z,
+            ext.z,
+            ray.origin.z,
+            ray.inv_dir.z,
+        );
+        let t_near = nx.max(ny).max(nz).max(Vec4::ZERO);
+        let t_far = (fx.min(fy).min(fz) * WIDEN_FAR).min(Vec4::splat(ray.t_max));
+        let mask = t_near.cmple(t_far).bitmask();
+        for j in 0..4 {
+            if mask & (1 << j) != 0 {
+                let child_bits = extract_byte64(child_bits8, half * 4 + j);
+                let bit_index = extract_byte64(bit_index8, half * 4 + j);
+                hit_mask |= child_bits << bit_index;
+            }
+        }
+    }
+    hit_mask
 }
 
 /// Closest triangle of `blas` along a local ray, or `None`.
 #[inline]
 fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
-    let mut ray = bvh_ray(o, d, t_max);
+    let mut ray = BoxRay::new(o, d, t_max);
     let mut best = None;
-    let mut state = blas.bvh.new_traversal(ray.direction);
+    let mut state = blas.bvh.new_traversal(ray.dir);
     let mut node;
     traverse!(
         blas.bvh,
         node,
         state,
-        node.intersect_ray(&ray, state.oct_inv4),
+        node_hits(node, &ray, state.oct_inv4),
         {
             let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
-            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, ray.tmax) {
-                ray.tmax = h.t;
+            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, ray.t_max) {
+                ray.t_max = h.t;
                 best = Some((h.t, state.primitive_id, h.b1, h.b2));
             }
         }
@@ -78,8 +183,8 @@ fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32
 /// Whether any triangle of `blas` is hit before `t_max`.
 #[inline]
 fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
-    let ray = bvh_ray(o, d, t_max);
-    let mut state = blas.bvh.new_traversal(ray.direction);
+    let ray = BoxRay::new(o, d, t_max);
+    let mut state = blas.bvh.new_traversal(ray.dir);
     let mut node;
     let mut hit = false;
     'search: {
@@ -87,7 +192,7 @@ fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
             blas.bvh,
             node,
             state,
-            node.intersect_ray(&ray, state.oct_inv4),
+            node_hits(node, &ray, state.oct_inv4),
             {
                 let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
                 if intersect::triangle(o, d, p0, p1, p2, t_max).is_some() {
@@ -162,20 +267,14 @@ pub fn intersect(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
         record(i, h, &mut best);
     }
     let tlas = &scene.tlas;
-    let mut ray = bvh_ray(o, d, best);
-    let mut state = tlas.new_traversal(ray.direction);
+    let mut ray = BoxRay::new(o, d, best);
+    let mut state = tlas.new_traversal(ray.dir);
     let mut node;
-    traverse!(
-        tlas,
-        node,
-        state,
-        node.intersect_ray(&ray, state.oct_inv4),
-        {
-            let i = tlas.primitive_indices[state.primitive_id as usize];
-            let h = intersect_instance(scene, &scene.instances[i as usize], o, d, ray.tmax);
-            record(i, h, &mut ray.tmax);
-        }
-    );
+    traverse!(tlas, node, state, node_hits(node, &ray, state.oct_inv4), {
+        let i = tlas.primitive_indices[state.primitive_id as usize];
+        let h = intersect_instance(scene, &scene.instances[i as usize], o, d, ray.t_max);
+        record(i, h, &mut ray.t_max);
+    });
     hit
 }
 
@@ -191,24 +290,18 @@ pub fn occluded(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
         }
     }
     let tlas = &scene.tlas;
-    let ray = bvh_ray(o, d, t_max);
-    let mut state = tlas.new_traversal(ray.direction);
+    let ray = BoxRay::new(o, d, t_max);
+    let mut state = tlas.new_traversal(ray.dir);
     let mut node;
     let mut blocked = false;
     'search: {
-        traverse!(
-            tlas,
-            node,
-            state,
-            node.intersect_ray(&ray, state.oct_inv4),
-            {
-                let i = tlas.primitive_indices[state.primitive_id as usize];
-                if occludes_instance(scene, &scene.instances[i as usize], o, d, t_max) {
-                    blocked = true;
-                    break 'search;
-                }
+        traverse!(tlas, node, state, node_hits(node, &ray, state.oct_inv4), {
+            let i = tlas.primitive_indices[state.primitive_id as usize];
+            if occludes_instance(scene, &scene.instances[i as usize], o, d, t_max) {
+                blocked = true;
+                break 'search;
             }
-        );
+        });
     }
     blocked
 }
