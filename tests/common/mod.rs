@@ -17,7 +17,10 @@ pub fn shared(what: &str) -> Option<PathBuf> {
     if p.is_dir() {
         Some(p)
     } else {
-        eprintln!("notice: ../shared is absent; skipping {what}");
+        // Written to the stream itself, not through eprintln!, so the test
+        // harness does not capture it: the skip is visible in every run.
+        use std::io::Write;
+        let _ = writeln!(std::io::stderr(), "notice: ../shared is absent; skipping {what}");
         None
     }
 }
