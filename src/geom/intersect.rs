@@ -154,18 +154,31 @@ pub fn triangle(
     let inv_det = 1.0 / det;
     let t = t_scaled * inv_det;
 
-    // Conservative check that t is positive (pbrt-v4, section 6.8.4).
+    // Conservative check that t is positive. t is a convex combination of
+    // the vertices' sheared z, so when every vertex is in front of the
+    // origin by more than their rounding error, it is. Otherwise (a triangle
+    // through the origin's plane: where self-intersection lives) use
+    // pbrt-v4's bound (section 6.8.4), which also charges the edge functions'
+    // error. That bound alone grows without limit as det shrinks, and so
+    // rejects true hits on rays through a vertex: a leak the first test
+    // avoids.
     let max_zt = p0t.z.abs().max(p1t.z.abs()).max(p2t.z.abs());
     let delta_z = gamma(3) * max_zt;
-    let max_xt = p0t.x.abs().max(p1t.x.abs()).max(p2t.x.abs());
-    let max_yt = p0t.y.abs().max(p1t.y.abs()).max(p2t.y.abs());
-    let delta_x = gamma(5) * (max_xt + max_zt);
-    let delta_y = gamma(5) * (max_yt + max_zt);
-    let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-    let max_e = e0.abs().max(e1.abs()).max(e2.abs());
-    let delta_t =
-        3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
-    if !(t > delta_t) || !t.is_finite() {
+    let min_zt = p0t.z.min(p1t.z).min(p2t.z);
+    if !(min_zt > delta_z) {
+        let max_xt = p0t.x.abs().max(p1t.x.abs()).max(p2t.x.abs());
+        let max_yt = p0t.y.abs().max(p1t.y.abs()).max(p2t.y.abs());
+        let delta_x = gamma(5) * (max_xt + max_zt);
+        let delta_y = gamma(5) * (max_yt + max_zt);
+        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let max_e = e0.abs().max(e1.abs()).max(e2.abs());
+        let delta_t =
+            3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        if !(t > delta_t) {
+            return None;
+        }
+    }
+    if !t.is_finite() {
         return None;
     }
     Some(TriangleHit {
@@ -308,6 +321,21 @@ mod tests {
                 assert!(h1.is_some() || h2.is_some(), "leak at s = {s}, dir {dir}");
             }
         }
+    }
+
+    #[test]
+    fn ray_through_a_vertex_is_not_rejected_by_the_t_bound() {
+        // Found by the closed-mesh stress test (a UV sphere at scale 1e-4):
+        // the ray passes within rounding of the last vertex, so det is ~1e-15
+        // and pbrt-v4's t error bound alone (2.7e-4) exceeded the true
+        // t = 1.26e-4, and no triangle around the vertex reported the hit.
+        let o = vec3a(-7.3118795e-6, 2.1779779e-5, -3.0598974e-5);
+        let d = vec3a(-0.047926854, -0.96966887, 0.2396773);
+        let p0 = vec3a(-2.6190808e-5, -9.774548e-5, -2.289673e-12);
+        let p1 = vec3a(-1.2475746e-5, -9.558031e-5, -1.6424641e-6);
+        let p2 = vec3a(-1.343057e-5, -0.000102015205, -1.1741377e-12);
+        let h = triangle(o, d, p0, p1, p2, INF).expect("hit at the vertex");
+        assert!((h.t - 1.2597e-4).abs() < 1e-8, "{}", h.t);
     }
 
     #[test]

@@ -26,9 +26,14 @@ pub fn refract(d: Vec3A, n: Vec3A, eta: f32) -> Option<Vec3A> {
 /// Exact unpolarised Fresnel reflectance for light arriving at cosine
 /// `cos_i` (>= 0, measured on the incident side) where `eta = n_incident /
 /// n_transmitted`. Returns 1 under total internal reflection.
+///
+/// Evaluated in f64: near the critical angle `1 - sin^2(theta_t)` cancels,
+/// and in f32 R + T would drift from 1 by ~1e-6. It runs once per dielectric
+/// hit, so the cost is nil.
 #[inline(always)]
 pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
-    let cos_i = cos_i.clamp(0.0, 1.0);
+    let cos_i = (cos_i as f64).clamp(0.0, 1.0);
+    let eta = eta as f64;
     let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
     if sin2_t >= 1.0 {
         return 1.0;
@@ -38,7 +43,7 @@ pub fn fresnel_dielectric(cos_i: f32, eta: f32) -> f32 {
     // r_p = (n_t cos_i - n_i cos_t) / (n_t cos_i + n_i cos_t).
     let r_s = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
     let r_p = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
-    0.5 * (r_s * r_s + r_p * r_p)
+    (0.5 * (r_s * r_s + r_p * r_p)) as f32
 }
 
 #[cfg(test)]

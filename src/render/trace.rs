@@ -159,7 +159,7 @@ pub fn node_hits(node: &CwBvhNode, ray: &BoxRay, oct_inv4: u32) -> u32 {
 
 /// Closest triangle of `blas` along a local ray, or `None`.
 #[inline]
-fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
+pub fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
     let mut ray = BoxRay::new(o, d, t_max);
     let mut best = None;
     let mut state = blas.bvh.new_traversal(ray.dir);
@@ -182,7 +182,7 @@ fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32
 
 /// Whether any triangle of `blas` is hit before `t_max`.
 #[inline]
-fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+pub fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     let ray = BoxRay::new(o, d, t_max);
     let mut state = blas.bvh.new_traversal(ray.dir);
     let mut node;

@@ -20,7 +20,10 @@ pub fn shared(what: &str) -> Option<PathBuf> {
         // Written to the stream itself, not through eprintln!, so the test
         // harness does not capture it: the skip is visible in every run.
         use std::io::Write;
-        let _ = writeln!(std::io::stderr(), "notice: ../shared is absent; skipping {what}");
+        let _ = writeln!(
+            std::io::stderr(),
+            "notice: ../shared is absent; skipping {what}"
+        );
         None
     }
 }
@@ -45,4 +48,228 @@ pub fn scenes_dir_files() -> Vec<PathBuf> {
 
 pub fn exists(p: &Path) -> bool {
     p.exists()
+}
+
+use glam::{DVec3, Vec3};
+use hecs::World;
+use wavetrace::scene::components::{
+    Camera, GlobalTransform, Light, Material, MaterialRef, MeshGeometry, Name, Shape, Transform,
+};
+
+/// A small deterministic generator (PCG32), so every stress run is the same.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407))
+    }
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.0;
+        self.0 = old
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+    /// Uniform in [0, 1).
+    pub fn f64(&mut self) -> f64 {
+        self.next_u32() as f64 / 4294967296.0
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.f64()
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.f64() * n as f64) as usize
+    }
+    /// Uniform in the unit ball.
+    pub fn in_ball(&mut self) -> DVec3 {
+        loop {
+            let p = DVec3::new(
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            );
+            if p.length_squared() <= 1.0 {
+                return p;
+            }
+        }
+    }
+    pub fn unit(&mut self) -> DVec3 {
+        loop {
+            let p = self.in_ball();
+            let l = p.length();
+            if l > 1e-3 {
+                return p / l;
+            }
+        }
+    }
+}
+
+pub enum TestShape {
+    Analytic(Shape),
+    Mesh(MeshGeometry),
+}
+
+/// A scene spawned straight into a hecs world, for tests that generate
+/// geometry.
+pub fn build_scene(
+    camera: Camera,
+    background: Vec3,
+    lights: &[Light],
+    objects: Vec<(TestShape, Transform, Material)>,
+) -> Scene {
+    let mut world = World::new();
+    world.spawn((camera,));
+    for &l in lights {
+        world.spawn((l,));
+    }
+    for (i, (shape, transform, material)) in objects.into_iter().enumerate() {
+        let m = world.spawn((Name(format!("material {i}")), material));
+        let shape = match shape {
+            TestShape::Analytic(s) => s,
+            TestShape::Mesh(g) => Shape::Mesh(world.spawn((g,))),
+        };
+        world.spawn((
+            Name(format!("object {i}")),
+            transform,
+            GlobalTransform(transform.to_affine()),
+            shape,
+            MaterialRef(m),
+        ));
+    }
+    Scene {
+        world,
+        settings: wavetrace::RenderSettings::default(),
+        background,
+        ambient_light: Vec3::ZERO,
+        source: "generated".into(),
+    }
+}
+
+pub fn camera_at(position: DVec3, look_at: DVec3) -> Camera {
+    Camera {
+        position,
+        look_at,
+        up: DVec3::Y,
+        vfov_deg: 40.0,
+    }
+}
+
+pub fn translated(t: DVec3) -> Transform {
+    Transform {
+        translation: t,
+        ..Default::default()
+    }
+}
+
+/// Icosphere of unit radius, `subdivisions` times split, vertices shared.
+pub fn icosphere(subdivisions: u32) -> MeshGeometry {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut positions: Vec<Vec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdivisions {
+        let mut mid = std::collections::HashMap::new();
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                positions.push(((positions[a as usize] + positions[b as usize]) * 0.5).normalize());
+                positions.len() as u32 - 1
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    MeshGeometry {
+        positions,
+        normals: None,
+        indices: faces,
+    }
+}
+
+/// UV sphere of unit radius with `rings` latitude bands and `segments`
+/// longitude slices; the poles are single shared vertices (fans of thin
+/// triangles).
+pub fn uv_sphere(rings: u32, segments: u32) -> MeshGeometry {
+    let mut positions = vec![Vec3::Y];
+    for r in 1..rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..segments {
+            let phi = 2.0 * std::f32::consts::PI * s as f32 / segments as f32;
+            positions.push(Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            ));
+        }
+    }
+    positions.push(-Vec3::Y);
+    let south = positions.len() as u32 - 1;
+    let ring = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+    let mut indices = Vec::new();
+    for s in 0..segments {
+        indices.push([0, ring(1, s + 1), ring(1, s)]);
+        indices.push([south, ring(rings - 1, s), ring(rings - 1, s + 1)]);
+    }
+    for r in 1..rings - 1 {
+        for s in 0..segments {
+            let (a, b, c, d) = (
+                ring(r, s),
+                ring(r, s + 1),
+                ring(r + 1, s),
+                ring(r + 1, s + 1),
+            );
+            indices.push([a, b, d]);
+            indices.push([a, d, c]);
+        }
+    }
+    MeshGeometry {
+        positions,
+        normals: None,
+        indices,
+    }
 }
