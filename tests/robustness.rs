@@ -455,6 +455,7 @@ fn glass_sphere_in_uniform_light_stays_uniform() {
     let frame = wavetrace::render_scene(&mut scene, &|_| {});
     let mean =
         frame.film.pixels.iter().map(|p| p.x as f64).sum::<f64>() / frame.film.pixels.len() as f64;
+    eprintln!("glass sphere in uniform light: mean {mean:.5}");
     assert!((mean - 1.0).abs() < 0.025, "mean {mean}");
     assert_eq!(frame.stats.non_finite_pixels, 0);
     assert!(frame.film.pixels.iter().all(|p| p.is_finite()));
@@ -567,6 +568,7 @@ fn far_from_the_origin_renders_like_at_the_origin() {
             .filter(|(a, b)| (**a - **b).abs().max_element() <= 1.0 / 255.0)
             .count();
         let share = close as f64 / base.pixels.len() as f64;
+        eprintln!("offset {offset:e}: {:.3}% of pixels within 1/255", share * 100.0);
         assert!(
             share >= 0.999,
             "offset {offset:e}: only {:.4}% within 1/255",
