@@ -115,7 +115,7 @@ fn conservative_nodes_mt(blas: &Blas, tris: &[Triangle], o: Vec3A, d: Vec3A) -> 
 
 fn robustness(c: &mut Criterion) {
     let mesh = sphere_mesh(708);
-    let blas = build_blas(&mesh);
+    let blas = build_blas(&mesh, wavetrace::settings::BvhQuality::Medium.params());
     let tris: Vec<Triangle> = blas
         .triangles
         .iter()

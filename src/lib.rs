@@ -30,6 +30,7 @@ pub mod image_io;
 pub mod render;
 pub mod scene;
 pub mod settings;
+pub mod sweep;
 pub mod systems;
 
 use std::time::{Duration, Instant};
@@ -63,6 +64,27 @@ pub fn render_scene(scene: &mut Scene, progress: &(dyn Fn(u64) + Sync)) -> Frame
     let systems_time = start.elapsed();
     let start = Instant::now();
     let (film, stats) = render::render_frame(&render_scene, &scene.settings, progress);
+    Frame {
+        film,
+        stats,
+        accel,
+        plan: render_scene.plan.clone(),
+        systems_time,
+        render_time: start.elapsed(),
+    }
+}
+
+/// Renders the scene with the recursive reference integrator (see
+/// [`render::reference`]) on the current rayon pool, with the scene's
+/// settings as they are: see [`RenderSettings::reference`] for the
+/// reference preset. `progress` gets 1 per finished row.
+pub fn render_scene_reference(scene: &mut Scene, progress: &(dyn Fn(u64) + Sync)) -> Frame {
+    let start = Instant::now();
+    let (render_scene, accel) = systems::run_frame_systems(scene);
+    let systems_time = start.elapsed();
+    let start = Instant::now();
+    let (film, stats) =
+        render::reference::render_recursive(&render_scene, &scene.settings, progress);
     Frame {
         film,
         stats,

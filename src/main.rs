@@ -1,16 +1,21 @@
-//! The `wavetrace` command line: argument parsing, progress and the summary.
+//! The `wavetrace` command line: argument parsing, progress and summaries.
 //! The work is done by the library.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use wavetrace::image_io::{check_output, write_image};
-use wavetrace::{Error, load_scene, render_scene, tile_count};
+use wavetrace::image_io::compare::{compare, diff_image};
+use wavetrace::image_io::{OutputFormat, check_output, read_image, write_image};
+use wavetrace::settings::{Adaptive, BvhQuality};
+use wavetrace::{
+    Error, Frame, RenderSettings, Scene, load_scene, render_scene, render_scene_reference, sweep,
+    tile_count,
+};
 
 #[derive(Parser)]
 #[command(
@@ -27,6 +32,24 @@ struct Cli {
 enum Command {
     /// Render a scene to an image (.png, .exr or .hdr, by extension).
     Render(RenderArgs),
+    /// Compare two images of the same size (EXR, HDR or PNG; PNG is sRGB-decoded).
+    Compare(CompareArgs),
+    /// Render a scene over a grid of quality knobs and plot time against error.
+    Sweep(SweepArgs),
+}
+
+/// Settings shared by `render` and `sweep`.
+#[derive(clap::Args)]
+struct Overrides {
+    /// Image width in pixels (overrides the scene).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels (overrides the scene).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 #[derive(clap::Args)]
@@ -36,12 +59,8 @@ struct RenderArgs {
     /// Output image: .png (8-bit sRGB), .exr (linear float), .hdr (RGBE).
     #[arg(short, long)]
     output: PathBuf,
-    /// Image width in pixels (overrides the scene).
-    #[arg(long)]
-    width: Option<u32>,
-    /// Image height in pixels (overrides the scene).
-    #[arg(long)]
-    height: Option<u32>,
+    #[command(flatten)]
+    size: Overrides,
     /// Samples per pixel, a square k*k on a regular sub-pixel grid.
     #[arg(long)]
     spp: Option<u32>,
@@ -51,123 +70,340 @@ struct RenderArgs {
     /// Cull secondary rays whose weight is below this (0 disables culling).
     #[arg(long)]
     min_weight: Option<f32>,
+    /// Adaptive anti-aliasing: split squares whose corners differ by more than this.
+    #[arg(long)]
+    adaptive_threshold: Option<f32>,
+    /// Adaptive anti-aliasing: deepest subdivision level.
+    #[arg(long)]
+    adaptive_level: Option<u32>,
+    /// BVH build preset: fastest, very-fast, fast, medium, slow, very-slow.
+    #[arg(long, value_parser = parse_quality)]
+    bvh_quality: Option<BvhQuality>,
+    /// Render the reference: the recursive integrator, 256 spp (or --spp),
+    /// max depth 32 (or --max-depth), culling only below 1e-6 of a sample.
+    #[arg(long)]
+    reference: bool,
     /// Linear exposure scale for PNG output.
     #[arg(long)]
     exposure: Option<f32>,
     /// Write 16-bit PNG instead of 8-bit.
     #[arg(long)]
     png16: bool,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
     /// No progress bar and no summary.
     #[arg(short, long)]
     quiet: bool,
 }
 
+#[derive(clap::Args)]
+struct CompareArgs {
+    /// The image under test.
+    a: PathBuf,
+    /// The reference image.
+    b: PathBuf,
+    /// Per-pixel tolerance (largest channel difference) for the share of pixels over it.
+    #[arg(long, default_value_t = 1.0 / 255.0)]
+    tolerance: f64,
+    /// Write a false-colour error image with a legend (PNG).
+    #[arg(long)]
+    diff: Option<PathBuf>,
+    /// Exit with status 1 when the RMSE exceeds this.
+    #[arg(long)]
+    max_rmse: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// The scene file (RON).
+    scene: PathBuf,
+    /// Reference image of the scene at the sweep's size (see `render --reference`).
+    #[arg(long)]
+    reference: PathBuf,
+    /// Folder for SCENE.csv and SCENE.svg.
+    #[arg(short, long, default_value = ".")]
+    out_dir: PathBuf,
+    #[command(flatten)]
+    size: Overrides,
+    /// Renders per setting; the fastest counts.
+    #[arg(long, default_value_t = 2)]
+    repeats: u32,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn parse_quality(s: &str) -> Result<BvhQuality, String> {
+    BvhQuality::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = BvhQuality::ALL.iter().map(|q| q.name()).collect();
+        format!("unknown BVH quality `{s}` (one of {})", names.join(", "))
+    })
+}
+
+/// A command's failure: an error to print, or a verdict (exit 1, already reported).
+enum Failure {
+    Error(Error),
+    Verdict,
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure::Error(e)
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => render(args),
+        Command::Render(args) => render(args).map_err(Failure::from),
+        Command::Compare(args) => compare_images(args),
+        Command::Sweep(args) => run_sweep(args).map_err(Failure::from),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Err(Failure::Verdict) => ExitCode::from(1),
+        Err(Failure::Error(e)) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            ExitCode::from(2)
         }
     }
+}
+
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, Error> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(Error::Settings("--threads must be at least 1".into()));
+        }
+        pool = pool.num_threads(n);
+    }
+    pool.build()
+        .map_err(|e| Error::Settings(format!("cannot start worker threads: {e}")))
+}
+
+fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{spinner}} {what} [{{bar:40}}] {{pos}}/{{len}} {{elapsed}} (eta {{eta}})"
+        ))
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+fn apply_size(scene: &mut Scene, size: &Overrides) {
+    let s = &mut scene.settings;
+    s.width = size.width.unwrap_or(s.width);
+    s.height = size.height.unwrap_or(s.height);
 }
 
 fn render(args: RenderArgs) -> Result<(), Error> {
     let start = Instant::now();
     let format = check_output(&args.output, args.png16)?;
     let mut scene = load_scene(&args.scene)?;
+    apply_size(&mut scene, &args.size);
     let s = &mut scene.settings;
-    s.width = args.width.unwrap_or(s.width);
-    s.height = args.height.unwrap_or(s.height);
     s.samples_per_pixel = args.spp.unwrap_or(s.samples_per_pixel);
     s.max_depth = args.max_depth.unwrap_or(s.max_depth);
     s.min_weight = args.min_weight.unwrap_or(s.min_weight);
     s.exposure = args.exposure.unwrap_or(s.exposure);
+    s.bvh_quality = args.bvh_quality.unwrap_or(s.bvh_quality);
+    if args.adaptive_threshold.is_some() || args.adaptive_level.is_some() {
+        let a = s.adaptive.unwrap_or_default();
+        s.adaptive = Some(Adaptive {
+            threshold: args.adaptive_threshold.unwrap_or(a.threshold),
+            max_level: args.adaptive_level.unwrap_or(a.max_level),
+        });
+    }
+    if args.reference {
+        *s = s.reference(
+            args.spp.unwrap_or(RenderSettings::REFERENCE_SPP),
+            args.max_depth
+                .unwrap_or(RenderSettings::REFERENCE_MAX_DEPTH),
+        );
+    }
     s.validate().map_err(Error::Settings)?;
     let settings = *s;
 
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.threads {
-        if n == 0 {
-            return Err(Error::Settings("--threads must be at least 1".into()));
-        }
-        pool = pool.num_threads(n);
-    }
-    let pool = pool
-        .build()
-        .map_err(|e| Error::Settings(format!("cannot start worker threads: {e}")))?;
+    let pool = thread_pool(args.size.threads)?;
     let threads = pool.current_num_threads();
-
-    let bar = if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
+    let frame: Frame = if args.reference {
+        let bar = progress_bar(args.quiet, settings.height as u64, "reference rows");
+        let f = pool.install(|| render_scene_reference(&mut scene, &|n| bar.inc(n)));
+        bar.finish_and_clear();
+        f
     } else {
-        let bar = ProgressBar::with_draw_target(
-            Some(tile_count(&settings)),
-            ProgressDrawTarget::stderr(),
-        );
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{spinner} rendering [{bar:40}] {pos}/{len} tiles {elapsed} (eta {eta})",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        bar
+        let bar = progress_bar(args.quiet, tile_count(&settings), "rendering tiles");
+        let f = pool.install(|| render_scene(&mut scene, &|n| bar.inc(n)));
+        bar.finish_and_clear();
+        f
     };
-    let frame = pool.install(|| render_scene(&mut scene, &|n| bar.inc(n)));
-    bar.finish_and_clear();
 
     write_image(&frame.film, &args.output, format, settings.exposure)?;
 
     if !args.quiet {
-        let wall = start.elapsed();
-        let rays = frame.stats.rays_traced();
-        eprintln!(
-            "wrote {} ({}x{}, {} spp, max depth {}, {} threads)",
-            args.output.display(),
-            settings.width,
-            settings.height,
-            settings.samples_per_pixel,
-            settings.max_depth,
-            threads
-        );
-        eprintln!(
-            "wall {:.3} s  (systems {:.3} ms of which BVH build {:.3} ms [{} BLAS built, TLAS over {} instances], render {:.3} s)",
-            wall.as_secs_f64(),
-            frame.systems_time.as_secs_f64() * 1e3,
-            frame.accel.total_time().as_secs_f64() * 1e3,
-            frame.accel.blas_builds,
-            frame.accel.tlas_instances,
-            frame.render_time.as_secs_f64()
-        );
-        let plan = &frame.plan;
-        let waves: Vec<&str> = [
-            (plan.shadow_wave, "shadow"),
-            (plan.reflection_wave, "reflection"),
-            (plan.refraction_wave, "refraction"),
-        ]
-        .iter()
-        .filter_map(|&(on, name)| on.then_some(name))
-        .collect();
-        eprintln!(
-            "planned waves: camera{}{}  ({} lights, {} dropped with zero power)",
-            if waves.is_empty() { "" } else { ", " },
-            waves.join(", "),
-            plan.lights.len(),
-            plan.dark_lights
-        );
-        eprintln!("{}", frame.stats);
-        eprintln!(
-            "{:.2} Mrays/s",
-            rays as f64 / frame.render_time.as_secs_f64().max(1e-9) / 1e6
+        print_summary(
+            &args.output,
+            &settings,
+            threads,
+            &frame,
+            start.elapsed(),
+            args.reference,
         );
     }
+    Ok(())
+}
+
+fn print_summary(
+    output: &Path,
+    settings: &RenderSettings,
+    threads: usize,
+    frame: &Frame,
+    wall: std::time::Duration,
+    reference: bool,
+) {
+    let sampling = match settings.adaptive {
+        None => format!("{} spp", settings.samples_per_pixel),
+        Some(a) => format!(
+            "adaptive, threshold {} max level {}",
+            a.threshold, a.max_level
+        ),
+    };
+    eprintln!(
+        "wrote {} ({}x{}, {sampling}, max depth {}, {} threads{})",
+        output.display(),
+        settings.width,
+        settings.height,
+        settings.max_depth,
+        threads,
+        if reference {
+            ", reference: recursive integrator, min weight 1e-6"
+        } else {
+            ""
+        }
+    );
+    eprintln!(
+        "wall {:.3} s  (systems {:.3} ms of which BVH build {:.3} ms [{} BLAS built, TLAS over {} instances, {}], render {:.3} s)",
+        wall.as_secs_f64(),
+        frame.systems_time.as_secs_f64() * 1e3,
+        frame.accel.total_time().as_secs_f64() * 1e3,
+        frame.accel.blas_builds,
+        frame.accel.tlas_instances,
+        settings.bvh_quality.name(),
+        frame.render_time.as_secs_f64()
+    );
+    let plan = &frame.plan;
+    let waves: Vec<&str> = [
+        (plan.shadow_wave, "shadow"),
+        (plan.reflection_wave, "reflection"),
+        (plan.refraction_wave, "refraction"),
+    ]
+    .iter()
+    .filter_map(|&(on, name)| on.then_some(name))
+    .collect();
+    eprintln!(
+        "planned waves: camera{}{}  ({} lights, {} dropped with zero power)",
+        if waves.is_empty() { "" } else { ", " },
+        waves.join(", "),
+        plan.lights.len(),
+        plan.dark_lights
+    );
+    eprintln!("{}", frame.stats);
+    eprintln!(
+        "{:.2} Mrays/s",
+        frame.stats.rays_traced() as f64 / frame.render_time.as_secs_f64().max(1e-9) / 1e6
+    );
+}
+
+fn compare_images(args: CompareArgs) -> Result<(), Failure> {
+    let diff_format = match &args.diff {
+        Some(p) => Some(check_output(p, false)?),
+        None => None,
+    };
+    if diff_format.is_some_and(|f| f != OutputFormat::Png8) {
+        return Err(Error::Settings("--diff writes a PNG: give it a .png name".into()).into());
+    }
+    let a = read_image(&args.a)?;
+    let b = read_image(&args.b)?;
+    let m = compare(&a, &b, args.tolerance).map_err(|message| Error::Image {
+        path: args.a.clone(),
+        message: format!(
+            "{message} ({} against {})",
+            args.a.display(),
+            args.b.display()
+        ),
+    })?;
+    println!("rmse          {:.6e}", m.rmse);
+    println!("psnr          {:.3} dB (peak 1)", m.psnr);
+    println!("mean abs      {:.6e}", m.mean_abs);
+    println!("max abs       {:.6e}", m.max_abs);
+    println!("relative mse  {:.6e}", m.rel_mse);
+    println!(
+        "over {:.3e}   {:.4}% of pixels",
+        m.tolerance,
+        m.over_tolerance * 100.0
+    );
+    if let Some(path) = &args.diff {
+        write_image(&diff_image(&a, &b, None), path, OutputFormat::Png8, 1.0)?;
+    }
+    if let Some(max) = args.max_rmse
+        && (m.rmse.is_nan() || m.rmse > max)
+    {
+        eprintln!("rmse {:.6e} exceeds --max-rmse {max:e}", m.rmse);
+        return Err(Failure::Verdict);
+    }
+    Ok(())
+}
+
+fn run_sweep(args: SweepArgs) -> Result<(), Error> {
+    let reference = read_image(&args.reference)?;
+    let mut scene = load_scene(&args.scene)?;
+    apply_size(&mut scene, &args.size);
+    if (scene.settings.width, scene.settings.height) != (reference.width, reference.height) {
+        return Err(Error::Settings(format!(
+            "the reference {} is {}x{} but the sweep renders {}x{}: pass --width/--height",
+            args.reference.display(),
+            reference.width,
+            reference.height,
+            scene.settings.width,
+            scene.settings.height
+        )));
+    }
+    if !args.out_dir.is_dir() {
+        return Err(Error::Settings(format!(
+            "output folder {} does not exist",
+            args.out_dir.display()
+        )));
+    }
+    let grid = sweep::default_grid(&scene.settings);
+    let pool = thread_pool(args.size.threads)?;
+    let bar = progress_bar(args.quiet, grid.len() as u64, "sweeping");
+    let points = pool.install(|| {
+        sweep::run_sweep(&args.scene, &reference, &grid, args.repeats, &|n| {
+            bar.inc(n)
+        })
+    })?;
+    bar.finish_and_clear();
+
+    let stem = args
+        .scene
+        .file_stem()
+        .map_or("sweep".to_string(), |s| s.to_string_lossy().into_owned());
+    let csv = args.out_dir.join(format!("{stem}.csv"));
+    let svg = args.out_dir.join(format!("{stem}.svg"));
+    sweep::write_text(&csv, &sweep::csv(&points))?;
+    let title = format!(
+        "{} at {}x{}, {} threads: time against error",
+        args.scene.display(),
+        reference.width,
+        reference.height,
+        pool.current_num_threads()
+    );
+    sweep::write_text(&svg, &sweep::svg(&points, &title))?;
+    println!("{}", sweep::pareto_table(&points));
+    eprintln!("wrote {} and {}", csv.display(), svg.display());
     Ok(())
 }

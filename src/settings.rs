@@ -15,6 +15,78 @@ pub struct RenderSettings {
     pub min_weight: f32,
     /// Linear scale applied before 8- or 16-bit encoding.
     pub exposure: f32,
+    /// Whitted's adaptive anti-aliasing instead of the regular grid.
+    pub adaptive: Option<Adaptive>,
+    /// BVH builder preset.
+    pub bvh_quality: BvhQuality,
+}
+
+/// Whitted's (1980) adaptive anti-aliasing: trace pixel corners and
+/// subdivide a square whose corner values differ by more than `threshold`
+/// (in any channel), down to `max_level` halvings, reusing shared corners.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Adaptive {
+    pub threshold: f32,
+    pub max_level: u32,
+}
+
+impl Default for Adaptive {
+    fn default() -> Self {
+        Self {
+            threshold: 0.05,
+            max_level: 2,
+        }
+    }
+}
+
+/// obvhs' build presets, fastest build to best tree.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+pub enum BvhQuality {
+    Fastest,
+    VeryFast,
+    Fast,
+    #[default]
+    Medium,
+    Slow,
+    VerySlow,
+}
+
+impl BvhQuality {
+    pub const ALL: [BvhQuality; 6] = [
+        BvhQuality::Fastest,
+        BvhQuality::VeryFast,
+        BvhQuality::Fast,
+        BvhQuality::Medium,
+        BvhQuality::Slow,
+        BvhQuality::VerySlow,
+    ];
+
+    pub fn params(self) -> obvhs::BvhBuildParams {
+        use obvhs::BvhBuildParams as P;
+        match self {
+            BvhQuality::Fastest => P::fastest_build(),
+            BvhQuality::VeryFast => P::very_fast_build(),
+            BvhQuality::Fast => P::fast_build(),
+            BvhQuality::Medium => P::medium_build(),
+            BvhQuality::Slow => P::slow_build(),
+            BvhQuality::VerySlow => P::very_slow_build(),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            BvhQuality::Fastest => "fastest",
+            BvhQuality::VeryFast => "very-fast",
+            BvhQuality::Fast => "fast",
+            BvhQuality::Medium => "medium",
+            BvhQuality::Slow => "slow",
+            BvhQuality::VerySlow => "very-slow",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|q| q.name() == name)
+    }
 }
 
 impl Default for RenderSettings {
@@ -26,6 +98,8 @@ impl Default for RenderSettings {
             max_depth: 8,
             min_weight: 1e-4,
             exposure: 1.0,
+            adaptive: None,
+            bvh_quality: BvhQuality::Medium,
         }
     }
 }
@@ -35,6 +109,30 @@ impl RenderSettings {
     pub fn grid_size(&self) -> u32 {
         self.samples_per_pixel.isqrt()
     }
+
+    /// The reference preset: `samples_per_pixel` and `max_depth` as given
+    /// (the command line defaults them to [`Self::REFERENCE_SPP`] and
+    /// [`Self::REFERENCE_MAX_DEPTH`]), culling only below
+    /// [`Self::REFERENCE_MIN_WEIGHT`], the regular grid.
+    pub fn reference(self, samples_per_pixel: u32, max_depth: u32) -> Self {
+        Self {
+            samples_per_pixel,
+            max_depth,
+            min_weight: Self::REFERENCE_MIN_WEIGHT,
+            adaptive: None,
+            ..self
+        }
+    }
+
+    /// Culling weight of the reference. Not 0: a Whitted tree through glass
+    /// doubles at every hit, so with no culling at all depth 32 means up to
+    /// 2^32 rays per sample. Fresnel weights sum to at most 1 per depth, so
+    /// with this threshold at most `max_depth / 1e-6` rays survive per sample
+    /// and what is dropped is below 1e-6 of a sample's weight per ray.
+    pub const REFERENCE_MIN_WEIGHT: f32 = 1e-6;
+
+    pub const REFERENCE_SPP: u32 = 256;
+    pub const REFERENCE_MAX_DEPTH: u32 = 32;
 
     /// The path weight below which a secondary ray is culled. Path weights
     /// carry each sample's 1/spp share of its pixel, so the threshold is
@@ -78,6 +176,17 @@ impl RenderSettings {
                 "min_weight = {} must be finite and >= 0",
                 self.min_weight
             ));
+        }
+        if let Some(a) = self.adaptive {
+            if !(a.threshold >= 0.0 && a.threshold.is_finite()) {
+                return Err(format!(
+                    "adaptive threshold = {} must be finite and >= 0",
+                    a.threshold
+                ));
+            }
+            if a.max_level > 8 {
+                return Err(format!("adaptive max_level = {} exceeds 8", a.max_level));
+            }
         }
         if !(self.exposure > 0.0 && self.exposure.is_finite()) {
             return Err(format!(

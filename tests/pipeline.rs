@@ -97,7 +97,7 @@ fn waves_match_recursive_reference_on_every_scene() {
         scene.settings.samples_per_pixel = 4;
         let rs = common::extract(&mut scene);
         let (waves, _) = render_frame(&rs, &scene.settings, &|_| {});
-        let recursive = render_recursive(&rs, &scene.settings);
+        let (recursive, _) = render_recursive(&rs, &scene.settings, &|_| {});
         let max = waves
             .pixels
             .iter()

@@ -568,7 +568,10 @@ fn far_from_the_origin_renders_like_at_the_origin() {
             .filter(|(a, b)| (**a - **b).abs().max_element() <= 1.0 / 255.0)
             .count();
         let share = close as f64 / base.pixels.len() as f64;
-        eprintln!("offset {offset:e}: {:.3}% of pixels within 1/255", share * 100.0);
+        eprintln!(
+            "offset {offset:e}: {:.3}% of pixels within 1/255",
+            share * 100.0
+        );
         assert!(
             share >= 0.999,
             "offset {offset:e}: only {:.4}% within 1/255",

@@ -3,6 +3,8 @@
 //! renamed into place, so a failed or interrupted write leaves no partial
 //! image and never clobbers an existing file with a broken one.
 
+pub mod compare;
+
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};

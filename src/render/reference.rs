@@ -3,6 +3,7 @@
 //! wave loop; it is not a fast path.
 
 use glam::{Vec3, Vec3A};
+use rayon::prelude::*;
 
 use super::camera;
 use super::film::Film;
@@ -32,41 +33,78 @@ pub fn radiance(
     let shaded = shade(scene, d, &s, stats, |q| queries.push(q));
     let mut l = shaded.local;
     for q in queries {
-        if !occluded(scene, q.origin, q.dir, q.t_max) {
+        stats.shadow_rays += 1;
+        if occluded(scene, q.origin, q.dir, q.t_max) {
+            stats.shadow_occluded += 1;
+        } else {
             l += q.contribution;
         }
     }
-    for ray in [shaded.reflected, shaded.refracted].into_iter().flatten() {
+    for (ray, refracted) in [(shaded.reflected, false), (shaded.refracted, true)] {
+        let Some(ray) = ray else { continue };
         let w = weight * ray.weight;
-        if depth + 1 > settings.max_depth || w.max_element() < settings.cull_threshold() {
+        if depth + 1 > settings.max_depth {
+            stats.culled_depth += 1;
             continue;
+        }
+        if w.max_element() < settings.cull_threshold() {
+            stats.culled_weight += 1;
+            continue;
+        }
+        if refracted {
+            stats.refraction_rays += 1;
+        } else {
+            stats.reflection_rays += 1;
         }
         l += ray.weight * radiance(scene, settings, ray.origin, ray.dir, depth + 1, w, stats);
     }
     l
 }
 
-/// Renders a whole frame with [`radiance`], single-threaded.
-pub fn render_recursive(scene: &RenderScene, settings: &RenderSettings) -> Film {
-    let mut film = Film::new(settings.width, settings.height);
+/// Renders a whole frame with [`radiance`] on the k x k grid, rows in
+/// parallel on the current rayon pool. `progress` gets 1 per finished row.
+pub fn render_recursive(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Film, RenderStats) {
     let k = settings.grid_size();
     let n = (k * k) as f32;
     let inv_w = 1.0 / settings.width as f32;
     let inv_h = 1.0 / settings.height as f32;
+    let rows: Vec<(Vec<Vec3>, RenderStats)> = (0..settings.height)
+        .into_par_iter()
+        .map(|y| {
+            let mut stats = RenderStats::default();
+            let row = (0..settings.width)
+                .map(|x| {
+                    let mut sum = Vec3::ZERO;
+                    for b in 0..k {
+                        for a in 0..k {
+                            let (fx, fy) = camera::sample_position(x, y, a, b, k);
+                            let d = camera::direction(&scene.camera, fx, fy, inv_w, inv_h);
+                            stats.camera_rays += 1;
+                            let w = Vec3::splat(1.0 / n);
+                            sum += radiance(scene, settings, Vec3A::ZERO, d, 0, w, &mut stats) / n;
+                        }
+                    }
+                    if sum.is_finite() {
+                        sum
+                    } else {
+                        stats.non_finite_pixels += 1;
+                        Vec3::ZERO
+                    }
+                })
+                .collect();
+            progress(1);
+            (row, stats)
+        })
+        .collect();
+    let mut film = Film::new(settings.width, settings.height);
     let mut stats = RenderStats::default();
-    for y in 0..settings.height {
-        for x in 0..settings.width {
-            let mut sum = Vec3::ZERO;
-            for b in 0..k {
-                for a in 0..k {
-                    let (fx, fy) = camera::sample_position(x, y, a, b, k);
-                    let d = camera::direction(&scene.camera, fx, fy, inv_w, inv_h);
-                    let w = Vec3::splat(1.0 / n);
-                    sum += radiance(scene, settings, Vec3A::ZERO, d, 0, w, &mut stats) / n;
-                }
-            }
-            film.set(x, y, sum);
-        }
+    for (y, (row, s)) in rows.into_iter().enumerate() {
+        film.blit(0, y as u32, settings.width, &row);
+        stats += s;
     }
-    film
+    (film, stats)
 }

@@ -52,7 +52,16 @@ pub fn tile_size(k: u32) -> u32 {
     (32 / k).max(4)
 }
 
-/// Renders `tile` into `out` (row-major, `tile.width * tile.height`).
+/// Sees each wave before it is traced and each batch of shadow rays, for
+/// tools that record rays (benchmarks' frozen ray sets). Called once per
+/// wave, never per ray.
+pub trait WaveObserver {
+    fn wave(&mut self, wave: &Wave);
+    fn shadows(&mut self, shadows: &ShadowBatch);
+}
+
+/// Renders `tile` on the regular k x k sub-pixel grid into `out`
+/// (row-major, `tile.width * tile.height`).
 pub fn render_tile(
     scene: &RenderScene,
     settings: &RenderSettings,
@@ -61,27 +70,79 @@ pub fn render_tile(
     out: &mut [Vec3],
     stats: &mut RenderStats,
 ) {
+    render_tile_observed(scene, settings, tile, ws, out, stats, None);
+}
+
+/// [`render_tile`], showing every wave to `observer`.
+#[allow(clippy::too_many_arguments)]
+pub fn render_tile_observed(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    tile: Tile,
+    ws: &mut Workspace,
+    out: &mut [Vec3],
+    stats: &mut RenderStats,
+    observer: Option<&mut dyn WaveObserver>,
+) {
     out.fill(Vec3::ZERO);
     let k = settings.grid_size();
-    let sample_weight = Vec3::splat(1.0 / (k * k) as f32);
+    let samples = (0..tile.height).flat_map(move |y| {
+        (0..tile.width).flat_map(move |x| {
+            (0..k * k).map(move |ab| {
+                let (fx, fy) = camera::sample_position(tile.x0 + x, tile.y0 + y, ab % k, ab / k, k);
+                (fx, fy, y * tile.width + x)
+            })
+        })
+    });
+    let weight = 1.0 / (k * k) as f32;
+    trace_samples_observed(scene, settings, samples, weight, ws, out, stats, observer);
+    for p in out.iter_mut() {
+        if !p.is_finite() {
+            stats.non_finite_pixels += 1;
+            *p = Vec3::ZERO;
+        }
+    }
+}
+
+/// Traces camera rays through film points `(fx, fy)` (in pixels) and runs
+/// the wave loop until every queue is empty; each sample adds
+/// `weight * radiance` to `out[slot]`. Rays are culled below
+/// `min_weight * weight`, so `min_weight` is relative to one sample.
+pub fn trace_samples(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    samples: impl IntoIterator<Item = (f32, f32, u32)>,
+    weight: f32,
+    ws: &mut Workspace,
+    out: &mut [Vec3],
+    stats: &mut RenderStats,
+) {
+    trace_samples_observed(scene, settings, samples, weight, ws, out, stats, None);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn trace_samples_observed(
+    scene: &RenderScene,
+    settings: &RenderSettings,
+    samples: impl IntoIterator<Item = (f32, f32, u32)>,
+    weight: f32,
+    ws: &mut Workspace,
+    out: &mut [Vec3],
+    stats: &mut RenderStats,
+    mut observer: Option<&mut dyn WaveObserver>,
+) {
     let inv_w = 1.0 / settings.width as f32;
     let inv_h = 1.0 / settings.height as f32;
+    let sample_weight = Vec3::splat(weight);
+    let cull = settings.min_weight * weight;
 
     ws.current.clear();
-    for y in 0..tile.height {
-        for x in 0..tile.width {
-            let pixel = y * tile.width + x;
-            for b in 0..k {
-                for a in 0..k {
-                    let (fx, fy) = camera::sample_position(tile.x0 + x, tile.y0 + y, a, b, k);
-                    let d = camera::direction(&scene.camera, fx, fy, inv_w, inv_h);
-                    ws.current.rays.push(Vec3A::ZERO, d, f32::INFINITY);
-                    ws.current
-                        .paths
-                        .push(pixel, sample_weight, 0, RayKind::Camera);
-                }
-            }
-        }
+    for (fx, fy, slot) in samples {
+        let d = camera::direction(&scene.camera, fx, fy, inv_w, inv_h);
+        ws.current.rays.push(Vec3A::ZERO, d, f32::INFINITY);
+        ws.current
+            .paths
+            .push(slot, sample_weight, 0, RayKind::Camera);
     }
 
     while !ws.current.is_empty() {
@@ -92,18 +153,19 @@ pub fn render_tile(
             hits,
             shadows,
         } = ws;
+        if let Some(o) = observer.as_deref_mut() {
+            o.wave(current);
+        }
         intersect_stage(scene, current, hits, stats);
-        shade_stage(scene, settings, current, hits, next, shadows, out, stats);
+        shade_stage(
+            scene, settings, cull, current, hits, next, shadows, out, stats,
+        );
+        if let Some(o) = observer.as_deref_mut() {
+            o.shadows(shadows);
+        }
         shadow_stage(scene, shadows, out, stats);
         std::mem::swap(&mut ws.current, &mut ws.next);
         ws.next.clear();
-    }
-
-    for p in out.iter_mut() {
-        if !p.is_finite() {
-            stats.non_finite_pixels += 1;
-            *p = Vec3::ZERO;
-        }
     }
 }
 
@@ -125,12 +187,20 @@ fn intersect_stage(scene: &RenderScene, wave: &Wave, hits: &mut HitBatch, stats:
     }
 }
 
+/// What rules a secondary ray out.
+#[derive(Clone, Copy)]
+struct SpawnRules {
+    max_depth: u32,
+    /// Path weight below which a ray is culled.
+    cull: f32,
+}
+
 /// Queues a secondary ray unless depth or weight rules it out.
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn spawn(
     next: &mut Wave,
-    settings: &RenderSettings,
+    rules: SpawnRules,
     ray: Option<Secondary>,
     kind: RayKind,
     pixel: u32,
@@ -139,12 +209,12 @@ fn spawn(
     stats: &mut RenderStats,
 ) {
     let Some(ray) = ray else { return };
-    if depth as u32 + 1 > settings.max_depth {
+    if depth as u32 + 1 > rules.max_depth {
         stats.culled_depth += 1;
         return;
     }
     let weight = parent_weight * ray.weight;
-    if weight.max_element() < settings.cull_threshold() {
+    if weight.max_element() < rules.cull {
         stats.culled_weight += 1;
         return;
     }
@@ -156,6 +226,7 @@ fn spawn(
 fn shade_stage(
     scene: &RenderScene,
     settings: &RenderSettings,
+    cull: f32,
     wave: &Wave,
     hits: &HitBatch,
     next: &mut Wave,
@@ -164,6 +235,10 @@ fn shade_stage(
     stats: &mut RenderStats,
 ) {
     shadows.clear();
+    let rules = SpawnRules {
+        max_depth: settings.max_depth,
+        cull,
+    };
     for i in 0..wave.len() {
         let pixel = wave.paths.pixel[i];
         let weight = wave.paths.weight(i);
@@ -190,7 +265,7 @@ fn shade_stage(
         let depth = wave.paths.depth[i];
         spawn(
             next,
-            settings,
+            rules,
             shaded.reflected,
             RayKind::Reflection,
             pixel,
@@ -200,7 +275,7 @@ fn shade_stage(
         );
         spawn(
             next,
-            settings,
+            rules,
             shaded.refracted,
             RayKind::Refraction,
             pixel,

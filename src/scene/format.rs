@@ -46,6 +46,15 @@ pub struct RenderDesc {
     pub max_depth: Option<u32>,
     pub min_weight: Option<f32>,
     pub exposure: Option<f32>,
+    pub adaptive: Option<AdaptiveDesc>,
+    pub bvh_quality: Option<crate::settings::BvhQuality>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveDesc {
+    pub threshold: Option<f32>,
+    pub max_level: Option<u32>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -294,6 +294,14 @@ impl<'a> Validator<'a> {
             max_depth: r.max_depth.unwrap_or(d.max_depth),
             min_weight: r.min_weight.unwrap_or(d.min_weight),
             exposure: r.exposure.unwrap_or(d.exposure),
+            adaptive: r.adaptive.as_ref().map(|a| {
+                let def = crate::settings::Adaptive::default();
+                crate::settings::Adaptive {
+                    threshold: a.threshold.unwrap_or(def.threshold),
+                    max_level: a.max_level.unwrap_or(def.max_level),
+                }
+            }),
+            bvh_quality: r.bvh_quality.unwrap_or_default(),
         };
         s.validate().map_err(|m| {
             let field = [

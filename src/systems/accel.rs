@@ -43,11 +43,9 @@ pub struct AccelFrame {
     pub stats: AccelStats,
 }
 
-const BUILD: BvhBuildParams = BvhBuildParams::medium_build();
-
 /// Builds the BLAS of a mesh: triangles reordered to BVH primitive order so
 /// that a primitive id indexes them directly.
-pub fn build_blas(mesh: &MeshGeometry) -> Blas {
+pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     let tris: Vec<Triangle> = mesh
         .indices
         .iter()
@@ -57,7 +55,7 @@ pub fn build_blas(mesh: &MeshGeometry) -> Blas {
             v2: mesh.positions[c as usize].into(),
         })
         .collect();
-    let bvh = build_cwbvh_from_tris(&tris, BUILD, &mut Duration::default());
+    let bvh = build_cwbvh_from_tris(&tris, params, &mut Duration::default());
     let triangles = bvh
         .primitive_indices
         .iter()
@@ -118,7 +116,7 @@ fn transformed_bounds(local: Aabb, m: &DAffine3) -> Aabb {
 
 /// Builds missing BLAS and this frame's TLAS, in render space centred on
 /// `origin`.
-pub fn sync_accel(world: &mut World, origin: DVec3) -> AccelFrame {
+pub fn sync_accel(world: &mut World, origin: DVec3, params: BvhBuildParams) -> AccelFrame {
     let mut stats = AccelStats::default();
 
     let start = Instant::now();
@@ -131,7 +129,7 @@ pub fn sync_accel(world: &mut World, origin: DVec3) -> AccelFrame {
     for entity in missing {
         let blas = {
             let mesh = world.get::<&MeshGeometry>(entity).expect("queried above");
-            build_blas(&mesh)
+            build_blas(&mesh, params)
         };
         world
             .insert_one(entity, BlasHandle(Arc::new(blas)))
@@ -164,7 +162,7 @@ pub fn sync_accel(world: &mut World, origin: DVec3) -> AccelFrame {
     let tlas = if boxes.is_empty() {
         CwBvh::default()
     } else {
-        build_cwbvh(&boxes, BUILD, &mut Duration::default())
+        build_cwbvh(&boxes, params, &mut Duration::default())
     };
     stats.tlas_instances = bounded.len() as u32;
     stats.tlas_time = start.elapsed();

@@ -20,7 +20,8 @@ pub use accel::AccelStats;
 pub fn run_frame_systems(scene: &mut Scene) -> (RenderScene, AccelStats) {
     transforms::propagate_transforms(&mut scene.world);
     let origin = extract::frame_origin(&scene.world);
-    let accel = accel::sync_accel(&mut scene.world, origin);
+    let params = scene.settings.bvh_quality.params();
+    let accel = accel::sync_accel(&mut scene.world, origin, params);
     let plan = plan::plan_frame(&scene.world);
     let stats = accel.stats;
     (extract::extract(scene, accel, plan, origin), stats)

@@ -1,0 +1,124 @@
+//! Throughput of each wave kind on its own, on frozen ray sets recorded from
+//! a real render of scenes/glass_floor.ron (camera, shadow, reflection and
+//! refraction rays); BVH build time per quality preset; and the wave loop
+//! against the recursive reference integrator on the same frame.
+//!
+//! cargo bench --bench waves
+
+use std::path::Path;
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use glam::Vec3;
+use wavetrace::render::capture::capture_rays;
+use wavetrace::render::rays::RayBatch;
+use wavetrace::render::reference::render_recursive;
+use wavetrace::render::render_frame;
+use wavetrace::render::trace::{intersect, occluded};
+use wavetrace::scene::components::MeshGeometry;
+use wavetrace::settings::BvhQuality;
+use wavetrace::systems::accel::build_blas;
+use wavetrace::systems::run_frame_systems;
+
+fn scene_path(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+}
+
+fn wave_kinds(c: &mut Criterion) {
+    let mut scene = wavetrace::load_scene(&scene_path("glass_floor.ron")).expect("shipped scene");
+    scene.settings.width = 320;
+    scene.settings.height = 240;
+    let (rs, _) = run_frame_systems(&mut scene);
+    let rays = capture_rays(&rs, &scene.settings);
+    let mut group = c.benchmark_group("wave_kind_glass_floor_320x240");
+    group.sample_size(20);
+    let closest = |batch: &RayBatch| {
+        (0..batch.len())
+            .map(|i| intersect(&rs, batch.origin(i), batch.direction(i), batch.t_max[i]).t)
+            .filter(|t| t.is_finite())
+            .sum::<f32>()
+    };
+    for (name, batch) in [
+        ("camera", &rays.camera),
+        ("reflection", &rays.reflection),
+        ("refraction", &rays.refraction),
+    ] {
+        group.throughput(Throughput::Elements(batch.len() as u64));
+        group.bench_function(name, |b| b.iter(|| closest(batch)));
+    }
+    let shadow = &rays.shadow;
+    group.throughput(Throughput::Elements(shadow.len() as u64));
+    group.bench_function("shadow_any_hit", |b| {
+        b.iter(|| {
+            (0..shadow.len())
+                .filter(|&i| occluded(&rs, shadow.origin(i), shadow.direction(i), shadow.t_max[i]))
+                .count()
+        })
+    });
+    group.finish();
+}
+
+/// A UV sphere of about 2 n^2 triangles.
+fn sphere_mesh(n: u32) -> MeshGeometry {
+    let mut positions = Vec::new();
+    for r in 0..=n {
+        let theta = std::f32::consts::PI * r as f32 / n as f32;
+        for s in 0..n {
+            let phi = 2.0 * std::f32::consts::PI * s as f32 / n as f32;
+            positions.push(Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            ));
+        }
+    }
+    let v = |r: u32, s: u32| r * n + s % n;
+    let mut indices = Vec::new();
+    for r in 0..n {
+        for s in 0..n {
+            indices.push([v(r, s), v(r, s + 1), v(r + 1, s + 1)]);
+            indices.push([v(r, s), v(r + 1, s + 1), v(r + 1, s)]);
+        }
+    }
+    MeshGeometry {
+        positions,
+        normals: None,
+        indices,
+    }
+}
+
+fn bvh_build(c: &mut Criterion) {
+    let mesh = sphere_mesh(224); // 100k triangles
+    let mut group = c.benchmark_group("blas_build_100k_tris");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(mesh.indices.len() as u64));
+    for q in BvhQuality::ALL {
+        group.bench_with_input(BenchmarkId::from_parameter(q.name()), &q, |b, &q| {
+            b.iter(|| build_blas(&mesh, q.params()).triangles.len())
+        });
+    }
+    group.finish();
+}
+
+fn waves_vs_recursive(c: &mut Criterion) {
+    let mut scene = wavetrace::load_scene(&scene_path("whitted.ron")).expect("shipped scene");
+    scene.settings.width = 320;
+    scene.settings.height = 240;
+    let (rs, _) = run_frame_systems(&mut scene);
+    let settings = scene.settings;
+    let (_, stats) = render_frame(&rs, &settings, &|_| {});
+    let mut group = c.benchmark_group("whitted_320x240_integrator");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(stats.rays_traced()));
+    group.bench_function("waves", |b| {
+        b.iter(|| render_frame(&rs, &settings, &|_| {}))
+    });
+    group.bench_function("recursive", |b| {
+        b.iter(|| render_recursive(&rs, &settings, &|_| {}))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, wave_kinds, bvh_build, waves_vs_recursive);
+criterion_main!(benches);
