@@ -45,6 +45,7 @@ fn sphere_mesh(n: u32) -> MeshGeometry {
         positions,
         normals: None,
         indices,
+        ..Default::default()
     }
 }
 

@@ -28,6 +28,8 @@ pub enum Error {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// A glTF file is unreadable, invalid or unsupported.
+    Gltf { file: PathBuf, message: String },
     /// Encoding an image failed.
     Image { path: PathBuf, message: String },
     /// A setting (command line or API) is out of range.
@@ -58,6 +60,7 @@ impl fmt::Display for Error {
             }
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Image { path, message } => write!(f, "{}: {message}", path.display()),
+            Error::Gltf { file, message } => write!(f, "{}: {message}", file.display()),
             Error::Settings(message) => write!(f, "{message}"),
         }
     }

@@ -204,6 +204,11 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     let start = Instant::now();
     let format = check_output(&args.output, args.png16)?;
     let mut scene = load_scene(&args.scene)?;
+    if !args.quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     apply_size(&mut scene, &args.size);
     let s = &mut scene.settings;
     s.samples_per_pixel = args.spp.unwrap_or(s.samples_per_pixel);

@@ -145,6 +145,7 @@ fn integer_grid_mesh_hit_by_axis_aligned_rays() {
         positions,
         normals: None,
         indices,
+        ..Default::default()
     };
     let mut scene = build_scene(
         camera_at(DVec3::new(0.0, 0.0, 10.0), DVec3::new(0.0, 0.0, 0.0)),
@@ -228,6 +229,7 @@ fn spawned_rays_never_re_hit_their_surface() {
                 positions: vec![p(&mut rng), p(&mut rng), p(&mut rng)],
                 normals: None,
                 indices: vec![[0, 1, 2]],
+                ..Default::default()
             };
             (TestShape::Mesh(tri), translated(centre))
         };
@@ -303,7 +305,11 @@ fn no_shadow_acne_at_any_scale() {
                     intensity: Vec3::splat((s * s) as f32),
                 }],
                 vec![
-                    (TestShape::Analytic(Shape::Plane), translated(base), matte),
+                    (
+                        TestShape::Analytic(Shape::Plane),
+                        translated(base),
+                        matte.clone(),
+                    ),
                     (
                         TestShape::Analytic(Shape::Sphere { radius: s as f32 }),
                         translated(centre),
@@ -477,6 +483,7 @@ fn bad_rays_and_degenerate_triangles_report_nothing() {
         ],
         normals: Some(vec![Vec3::ZERO; 9]),
         indices: vec![[0, 1, 2], [3, 4, 5], [6, 7, 8]],
+        ..Default::default()
     };
     let mut scene = build_scene(
         camera_at(DVec3::new(0.5, 0.0, -3.0), DVec3::new(0.5, 0.0, 0.0)),
@@ -661,6 +668,7 @@ fn bvh_traversal_matches_f64_brute_force() {
             positions: positions.clone(),
             normals: None,
             indices: indices.clone(),
+            ..Default::default()
         };
         let eye = DVec3::new(0.0, 0.0, -3.0 * scale);
         let mut scene = build_scene(

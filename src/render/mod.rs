@@ -10,6 +10,7 @@ pub mod reference;
 pub mod scene;
 pub mod shade;
 pub mod stats;
+pub mod texture;
 pub mod trace;
 pub mod waves;
 

@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use glam::{Affine3A, DVec3, Mat3A, Vec3, Vec3A};
+use glam::{Affine3A, DVec3, Mat3A, Vec2, Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 
@@ -21,6 +21,12 @@ pub struct Blas {
     pub triangles: Vec<[Vec3A; 3]>,
     /// Vertex normals in the same order, when the mesh has them.
     pub normals: Option<Vec<[Vec3A; 3]>>,
+    /// Texture coordinates, sets 0 and 1, in the same order.
+    pub uvs: [Option<Vec<[Vec2; 3]>>; 2],
+    /// Vertex colours in the same order.
+    pub colors: Option<Vec<[Vec3; 3]>>,
+    /// Material slot per triangle in the same order (`None`: all slot 0).
+    pub slots: Option<Vec<u32>>,
     pub bounds: Aabb,
 }
 
@@ -46,7 +52,10 @@ pub struct Instance {
     pub to_local: Affine3A,
     /// Inverse transpose of `to_world`'s linear part, for normals.
     pub normal_to_world: Mat3A,
-    pub material: u32,
+    /// First of this instance's entries in `RenderScene::material_slots`.
+    pub materials: u32,
+    /// How many slots it has (at least 1).
+    pub material_count: u32,
 }
 
 /// A light in render space. Zero-power lights never get here (the plan
@@ -94,6 +103,8 @@ pub struct RenderScene {
     pub tlas: CwBvh,
     pub meshes: Vec<Arc<Blas>>,
     pub materials: Vec<Material>,
+    /// Per instance slot: an index into `materials`.
+    pub material_slots: Vec<u32>,
     pub lights: Vec<RenderLight>,
     pub background: Vec3,
     pub ambient_light: Vec3,

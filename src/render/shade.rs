@@ -10,7 +10,7 @@
 
 use std::f32::consts::FRAC_1_PI;
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec2, Vec3, Vec3A};
 
 use super::scene::{InstanceShape, RenderLight, RenderScene};
 use super::stats::RenderStats;
@@ -32,6 +32,10 @@ pub struct Surface {
     /// Unit shading normal, in `ng`'s hemisphere.
     pub ns: Vec3A,
     pub material: u32,
+    /// Texture coordinates, sets 0 and 1 (zero where the mesh has none).
+    pub uv: [Vec2; 2],
+    /// Vertex colour (white where the mesh has none).
+    pub color: Vec3,
 }
 
 /// Reconstructs the surface point of `hit` for the ray `o + t d`.
@@ -39,6 +43,9 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
     let inst = &scene.instances[hit.instance as usize];
     let (ol, dl, dt) = transform_ray(&inst.to_local, o, d);
     let tl = hit.t - dt;
+    let mut slot = 0;
+    let mut uv = [Vec2::ZERO; 2];
+    let mut color = Vec3::ONE;
     let (pl, err_l, ngl, nsl) = match inst.shape {
         InstanceShape::Sphere { radius } => {
             let p = ol + tl * dl;
@@ -60,6 +67,20 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
             let p = b0 * p0 + b1 * p1 + b2 * p2;
             let err = gamma(7) * ((b0 * p0).abs() + (b1 * p1).abs() + (b2 * p2).abs());
             let ng = (p1 - p0).cross(p2 - p0);
+            let prim = hit.prim as usize;
+            for (set, uvs) in uv.iter_mut().zip(&blas.uvs) {
+                if let Some(t) = uvs {
+                    let [a, b, c] = t[prim];
+                    *set = b0 * a + b1 * b + b2 * c;
+                }
+            }
+            if let Some(c) = &blas.colors {
+                let [a, b, cc] = c[prim];
+                color = b0 * a + b1 * b + b2 * cc;
+            }
+            if let Some(s) = &blas.slots {
+                slot = s[prim];
+            }
             let ns = match &blas.normals {
                 Some(normals) => {
                     let [n0, n1, n2] = normals[hit.prim as usize];
@@ -89,13 +110,26 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
         p_err,
         ng,
         ns,
-        material: inst.material,
+        material: scene.material_slots
+            [(inst.materials + slot.min(inst.material_count - 1)) as usize],
+        uv,
+        color,
     }
 }
 
-/// The material's albedo at render-space point `p`.
+/// The material's albedo at a surface point: its colour or checker, times
+/// its texture and the vertex colour.
 #[inline]
-pub fn albedo(scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
+pub fn albedo(scene: &RenderScene, m: &Material, s: &Surface) -> Vec3 {
+    let mut a = base_albedo(scene, m, s.p) * s.color;
+    if let Some(t) = &m.albedo_texture {
+        a *= t.sample(&s.uv);
+    }
+    a
+}
+
+#[inline]
+fn base_albedo(scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
     match m.albedo {
         Albedo::Solid(c) => c,
         Albedo::Checker { size, a, b } => {
@@ -155,11 +189,14 @@ pub fn shade(
     // Normals facing the side the ray arrived from (two-sided shading).
     let (ng, ns) = if front { (s.ng, s.ns) } else { (-s.ng, -s.ns) };
 
-    let mut local = m.emission;
+    let mut local = match &m.emission_texture {
+        Some(t) if m.emits() => m.emission * t.sample(&s.uv),
+        _ => m.emission,
+    };
     let lit = m.is_lit() && scene.plan.shadow_wave;
     let needs_albedo = lit || (m.ambient > 0.0 && scene.ambient_light != Vec3::ZERO);
     let base = if needs_albedo {
-        albedo(scene, m, s.p)
+        albedo(scene, m, s)
     } else {
         Vec3::ZERO
     };

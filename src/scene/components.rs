@@ -2,7 +2,9 @@
 //! the origin keeps its precision until extraction re-centres it on the
 //! camera.
 
-use glam::{DAffine3, DQuat, DVec3, Vec3};
+use glam::{DAffine3, DQuat, DVec3, Vec2, Vec3};
+
+use crate::render::texture::TextureRef;
 use hecs::Entity;
 
 /// A user-visible name, for messages and statistics.
@@ -62,7 +64,19 @@ pub struct MeshGeometry {
     /// Per-vertex normals, or `None` for flat shading.
     pub normals: Option<Vec<Vec3>>,
     pub indices: Vec<[u32; 3]>,
+    /// Per-vertex texture coordinates, sets 0 and 1 (TEXCOORD_0/1).
+    pub uvs: [Option<Vec<Vec2>>; 2],
+    /// Per-vertex colours (COLOR_0, linear RGB), multiplying albedo.
+    pub colors: Option<Vec<Vec3>>,
+    /// Per-triangle material slot (index into the instance's
+    /// `MaterialSlots`); `None` means slot 0 for every triangle.
+    pub slots: Option<Vec<u32>>,
 }
+
+/// Materials of a multi-material instance, by slot; an instance without it
+/// uses its `MaterialRef` for every triangle.
+#[derive(Clone, Debug)]
+pub struct MaterialSlots(pub Vec<Entity>);
 
 /// The material entity an object is made of.
 #[derive(Clone, Copy, Debug)]
@@ -82,9 +96,13 @@ pub enum Albedo {
 }
 
 /// Whitted material weights (CONVENTIONS.md, "The Whitted model").
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Material {
     pub albedo: Albedo,
+    /// Multiplies `albedo` (a glTF baseColorTexture).
+    pub albedo_texture: Option<TextureRef>,
+    /// Multiplies `emission` (a glTF emissiveTexture).
+    pub emission_texture: Option<TextureRef>,
     /// ka: weight of `albedo * ambient_light`.
     pub ambient: f32,
     /// kd: weight of Lambert direct lighting.
@@ -105,6 +123,8 @@ impl Default for Material {
     fn default() -> Self {
         Self {
             albedo: Albedo::Solid(Vec3::splat(0.8)),
+            albedo_texture: None,
+            emission_texture: None,
             ambient: 1.0,
             diffuse: 1.0,
             specular: 0.0,
@@ -119,6 +139,9 @@ impl Default for Material {
 }
 
 impl Material {
+    pub fn emits(&self) -> bool {
+        self.emission != Vec3::ZERO
+    }
     pub fn reflects(&self) -> bool {
         self.reflect != Vec3::ZERO
     }

@@ -131,6 +131,12 @@ pub enum ShapeDesc {
         half_size: (f32, f32),
     },
     Plane,
+    /// Every mesh of a glTF file's scene, path relative to the RON file.
+    Gltf {
+        path: String,
+        #[serde(default)]
+        scene: Option<usize>,
+    },
     Mesh {
         positions: Vec<(f32, f32, f32)>,
         indices: Vec<u32>,

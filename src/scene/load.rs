@@ -19,8 +19,66 @@ use super::format::*;
 use crate::error::{Error, Result};
 use crate::settings::RenderSettings;
 
-/// Reads and loads a RON scene file.
+/// Spawns world-space lights for lights found on glTF nodes, from the
+/// nodes' global transforms.
+pub(crate) fn place_lights(world: &mut World, lights: &[(Entity, Light)]) {
+    if lights.is_empty() {
+        return;
+    }
+    crate::systems::transforms::propagate_transforms(world);
+    for &(node, light) in lights {
+        let g = world
+            .get::<&GlobalTransform>(node)
+            .map(|g| g.0)
+            .unwrap_or(glam::DAffine3::IDENTITY);
+        let dir = |d: DVec3| {
+            g.transform_vector3(d)
+                .try_normalize()
+                .unwrap_or(DVec3::NEG_Z)
+        };
+        let placed = match light {
+            Light::Directional {
+                direction,
+                irradiance,
+            } => Light::Directional {
+                direction: dir(direction),
+                irradiance,
+            },
+            Light::Point {
+                position,
+                intensity,
+            } => Light::Point {
+                position: g.transform_point3(position),
+                intensity,
+            },
+            Light::Spot {
+                position,
+                direction,
+                intensity,
+                cos_inner,
+                cos_outer,
+            } => Light::Spot {
+                position: g.transform_point3(position),
+                direction: dir(direction),
+                intensity,
+                cos_inner,
+                cos_outer,
+            },
+        };
+        world.spawn((placed,));
+    }
+}
+
+/// Reads and loads a scene: a RON scene file, or a glTF file (`.gltf`,
+/// `.glb`) rendered on its own.
 pub fn load_scene(path: &Path) -> Result<Scene> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if matches!(ext.as_deref(), Some("gltf" | "glb")) {
+        return super::standalone::gltf_scene(path);
+    }
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -233,6 +291,8 @@ impl<'a> Validator<'a> {
             material_entities.insert(name, e);
         }
         let mut default_material = None;
+        let mut warnings = Vec::new();
+        let mut gltf_lights = Vec::new();
 
         for (index, obj) in file.objects.iter().enumerate() {
             let locus = Locus::Object {
@@ -262,11 +322,37 @@ impl<'a> Validator<'a> {
                 }),
             };
             let transform = self.transform(locus, &obj.transform)?;
-            let shape = self.shape(locus, &obj.shape, &mut world)?;
             let name = obj
                 .name
                 .clone()
                 .unwrap_or_else(|| format!("object {index}"));
+            if let ShapeDesc::Gltf { path, scene } = &obj.shape {
+                let base = self.file.parent().unwrap_or(Path::new("."));
+                let file = super::gltf::read_gltf(&base.join(path)).map_err(|e| match e {
+                    Error::Io { path: p, source } => self.err(
+                        locus,
+                        "shape",
+                        format!("cannot read glTF file {}: {source}", p.display()),
+                    ),
+                    other => other,
+                })?;
+                let root = world.spawn((
+                    Name(name),
+                    transform,
+                    GlobalTransform(transform.to_affine()),
+                ));
+                let imported = super::gltf::spawn_gltf(
+                    &mut world,
+                    &file,
+                    *scene,
+                    root,
+                    obj.material.as_ref().map(|_| material),
+                )?;
+                warnings.extend(imported.warnings);
+                gltf_lights.extend(imported.lights);
+                continue;
+            }
+            let shape = self.shape(locus, &obj.shape, &mut world)?;
             world.spawn((
                 Name(name),
                 transform,
@@ -275,6 +361,7 @@ impl<'a> Validator<'a> {
                 MaterialRef(material),
             ));
         }
+        place_lights(&mut world, &gltf_lights);
 
         Ok(Scene {
             world,
@@ -282,6 +369,7 @@ impl<'a> Validator<'a> {
             background,
             ambient_light,
             source: self.file.clone(),
+            warnings,
         })
     }
 
@@ -394,6 +482,8 @@ impl<'a> Validator<'a> {
         let shininess = self.positive(l, "shininess", m.shininess.unwrap_or(32.0))?;
         Ok(Material {
             albedo,
+            albedo_texture: None,
+            emission_texture: None,
             ambient,
             diffuse,
             specular: self.non_negative(l, "specular", m.specular.unwrap_or(0.0))?,
@@ -509,6 +599,7 @@ impl<'a> Validator<'a> {
                 half_z: self.positive(l, "half_size", half_size.1)?,
             },
             ShapeDesc::Plane => Shape::Plane,
+            ShapeDesc::Gltf { .. } => unreachable!("glTF objects are spawned by build"),
             ShapeDesc::Mesh {
                 positions,
                 indices,
@@ -572,6 +663,7 @@ impl<'a> Validator<'a> {
                         .chunks_exact(3)
                         .map(|c| [c[0], c[1], c[2]])
                         .collect(),
+                    ..Default::default()
                 };
                 Shape::Mesh(world.spawn((geometry,)))
             }

@@ -4,7 +4,9 @@
 
 pub mod components;
 pub mod format;
+pub mod gltf;
 pub mod load;
+pub mod standalone;
 
 use std::path::PathBuf;
 
@@ -23,6 +25,8 @@ pub struct Scene {
     pub ambient_light: Vec3,
     /// Where the scene came from, for messages.
     pub source: PathBuf,
+    /// Things the loader skipped and why (one line each), for the user.
+    pub warnings: Vec<String>,
 }
 
 pub use load::{load_scene, parse_scene};

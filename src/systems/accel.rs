@@ -64,12 +64,33 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
             [t.v0, t.v1, t.v2]
         })
         .collect();
+    let order = &bvh.primitive_indices;
     let normals = mesh.normals.as_ref().map(|n| {
-        bvh.primitive_indices
+        order
             .iter()
             .map(|&i| mesh.indices[i as usize].map(|v| Vec3A::from(n[v as usize])))
             .collect()
     });
+    let per_vertex = |attr: &Vec<glam::Vec2>| -> Vec<[glam::Vec2; 3]> {
+        order
+            .iter()
+            .map(|&i| mesh.indices[i as usize].map(|v| attr[v as usize]))
+            .collect()
+    };
+    let uvs = [
+        mesh.uvs[0].as_ref().map(per_vertex),
+        mesh.uvs[1].as_ref().map(per_vertex),
+    ];
+    let colors = mesh.colors.as_ref().map(|c| {
+        order
+            .iter()
+            .map(|&i| mesh.indices[i as usize].map(|v| c[v as usize]))
+            .collect()
+    });
+    let slots = mesh
+        .slots
+        .as_ref()
+        .map(|s| order.iter().map(|&i| s[i as usize]).collect());
     let mut bounds = Aabb::empty();
     for p in &mesh.positions {
         bounds.extend((*p).into());
@@ -78,6 +99,9 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
         bvh,
         triangles,
         normals,
+        uvs,
+        colors,
+        slots,
         bounds,
     }
 }

@@ -11,7 +11,9 @@ use super::accel::{AccelFrame, BlasHandle};
 use super::plan::FramePlan;
 use crate::render::scene::{CameraRays, Instance, InstanceShape, RenderLight, RenderScene};
 use crate::scene::Scene;
-use crate::scene::components::{Camera, GlobalTransform, Light, Material, MaterialRef, Shape};
+use crate::scene::components::{
+    Camera, GlobalTransform, Light, Material, MaterialRef, MaterialSlots, Shape,
+};
 
 /// The camera entity's component (the loader spawns exactly one).
 pub fn camera(world: &World) -> Camera {
@@ -52,19 +54,30 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3)
     let mut materials = Vec::with_capacity(plan.used_materials.len());
     for &m in &plan.used_materials {
         material_index.insert(m, materials.len() as u32);
-        materials.push(*world.get::<&Material>(m).expect("material entity"));
+        materials.push(Material::clone(
+            &world.get::<&Material>(m).expect("material entity"),
+        ));
     }
 
     let mut mesh_index: HashMap<Entity, u32> = HashMap::new();
     let mut meshes = Vec::new();
     let mut instances = Vec::with_capacity(accel.bounded.len() + accel.unbounded.len());
+    let mut material_slots = Vec::new();
     for &entity in accel.bounded.iter().chain(&accel.unbounded) {
         let shape = *world.get::<&Shape>(entity).expect("instance has a shape");
         let global = world.get::<&GlobalTransform>(entity).expect("propagated").0;
-        let material = world
-            .get::<&MaterialRef>(entity)
-            .expect("instance material")
-            .0;
+        let first = material_slots.len() as u32;
+        match world.get::<&MaterialSlots>(entity) {
+            Ok(slots) => material_slots.extend(slots.0.iter().map(|m| material_index[m])),
+            Err(_) => {
+                let m = world
+                    .get::<&MaterialRef>(entity)
+                    .expect("instance material")
+                    .0;
+                material_slots.push(material_index[&m]);
+            }
+        }
+        let material_count = material_slots.len() as u32 - first;
         let shape = match shape {
             Shape::Sphere { radius } => InstanceShape::Sphere { radius },
             Shape::Quad { half_x, half_z } => InstanceShape::Quad { half_x, half_z },
@@ -90,7 +103,8 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3)
             to_world,
             to_local,
             normal_to_world,
-            material: material_index[&material],
+            materials: first,
+            material_count,
         });
     }
 
@@ -141,6 +155,7 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3)
         tlas: accel.tlas,
         meshes,
         materials,
+        material_slots,
         lights,
         background: scene.background,
         ambient_light: scene.ambient_light,

@@ -3,7 +3,7 @@
 
 use hecs::{Entity, World};
 
-use crate::scene::components::{Light, Material, MaterialRef, Shape};
+use crate::scene::components::{Light, Material, MaterialRef, MaterialSlots, Shape};
 
 /// What this frame needs.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -19,16 +19,23 @@ pub struct FramePlan {
     pub lights: Vec<Entity>,
     /// Lights dropped because their power is zero.
     pub dark_lights: u32,
+    /// Some used material emits.
+    pub emission: bool,
     /// Materials referenced by at least one object.
     pub used_materials: Vec<Entity>,
 }
 
 pub fn plan_frame(world: &World) -> FramePlan {
-    let mut used: Vec<Entity> = world
-        .query::<(&Shape, &MaterialRef)>()
+    let mut used: Vec<Entity> = Vec::new();
+    for (_, m, slots) in world
+        .query::<(&Shape, &MaterialRef, Option<&MaterialSlots>)>()
         .iter()
-        .map(|(_, m)| m.0)
-        .collect();
+    {
+        match slots {
+            Some(s) => used.extend(&s.0),
+            None => used.push(m.0),
+        }
+    }
     used.sort_by_key(|e| e.to_bits());
     used.dedup();
 
@@ -53,6 +60,7 @@ pub fn plan_frame(world: &World) -> FramePlan {
             plan.reflection_wave |= material.reflects();
             plan.refraction_wave |= material.transmits();
             plan.shadow_wave |= material.is_lit() && !plan.lights.is_empty();
+            plan.emission |= material.emits();
         }
     }
     plan.used_materials = used;

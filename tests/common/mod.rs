@@ -146,6 +146,7 @@ pub fn build_scene(
         background,
         ambient_light: Vec3::ZERO,
         source: "generated".into(),
+        warnings: Vec::new(),
     }
 }
 
@@ -228,6 +229,7 @@ pub fn icosphere(subdivisions: u32) -> MeshGeometry {
         positions,
         normals: None,
         indices: faces,
+        ..Default::default()
     }
 }
 
@@ -271,5 +273,6 @@ pub fn uv_sphere(rings: u32, segments: u32) -> MeshGeometry {
         positions,
         normals: None,
         indices,
+        ..Default::default()
     }
 }

@@ -1,0 +1,149 @@
+//! Image textures: linear RGB texels, bilinear filtering, glTF wrap modes,
+//! and KHR_texture_transform's UV affine map.
+
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+
+/// How texture coordinates outside [0, 1] wrap (glTF sampler modes).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wrap {
+    Repeat,
+    ClampToEdge,
+    MirroredRepeat,
+}
+
+/// A decoded texture, linear RGB (sRGB images are decoded on load).
+#[derive(Debug)]
+pub struct Texture {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Arc<[Vec3]>,
+    pub wrap_s: Wrap,
+    pub wrap_t: Wrap,
+}
+
+impl Texture {
+    fn wrap(i: i64, n: u32, mode: Wrap) -> usize {
+        let n = n as i64;
+        (match mode {
+            Wrap::Repeat => i.rem_euclid(n),
+            Wrap::ClampToEdge => i.clamp(0, n - 1),
+            Wrap::MirroredRepeat => {
+                let m = i.rem_euclid(2 * n);
+                if m < n { m } else { 2 * n - 1 - m }
+            }
+        }) as usize
+    }
+
+    /// Bilinear lookup at `uv` ((0, 0) the top-left of the image, as glTF).
+    pub fn sample(&self, uv: Vec2) -> Vec3 {
+        if !uv.is_finite() {
+            return Vec3::ZERO;
+        }
+        let x = uv.x * self.width as f32 - 0.5;
+        let y = uv.y * self.height as f32 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = (x - x0, y - y0);
+        let (x0, y0) = (x0 as i64, y0 as i64);
+        let at = |i: i64, j: i64| {
+            let u = Self::wrap(i, self.width, self.wrap_s);
+            let v = Self::wrap(j, self.height, self.wrap_t);
+            self.texels[v * self.width as usize + u]
+        };
+        let top = at(x0, y0).lerp(at(x0 + 1, y0), fx);
+        let bottom = at(x0, y0 + 1).lerp(at(x0 + 1, y0 + 1), fx);
+        top.lerp(bottom, fy)
+    }
+}
+
+/// A texture as a material uses it: which UV set, and the UV transform
+/// `u' = m[0] u + m[1] v + m[2]`, `v' = m[3] u + m[4] v + m[5]`.
+#[derive(Clone, Debug)]
+pub struct TextureRef {
+    pub texture: Arc<Texture>,
+    pub texcoord: u32,
+    pub transform: [f32; 6],
+}
+
+impl TextureRef {
+    pub const IDENTITY: [f32; 6] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+
+    /// KHR_texture_transform: `T(offset) * R(rotation) * S(scale)` applied to
+    /// `(u, v, 1)`, with the rotation matrix of the extension's GLSL.
+    pub fn khr_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [f32; 6] {
+        let (s, c) = rotation.sin_cos();
+        [
+            c * scale[0],
+            -s * scale[1],
+            offset[0],
+            s * scale[0],
+            c * scale[1],
+            offset[1],
+        ]
+    }
+
+    #[inline]
+    pub fn sample(&self, uvs: &[Vec2; 2]) -> Vec3 {
+        let uv = uvs[(self.texcoord as usize).min(1)];
+        let m = &self.transform;
+        let t = Vec2::new(
+            m[0] * uv.x + m[1] * uv.y + m[2],
+            m[3] * uv.x + m[4] * uv.y + m[5],
+        );
+        self.texture.sample(t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn checker() -> Texture {
+        // 2x2: black, white / white, black.
+        Texture {
+            width: 2,
+            height: 2,
+            texels: vec![Vec3::ZERO, Vec3::ONE, Vec3::ONE, Vec3::ZERO].into(),
+            wrap_s: Wrap::Repeat,
+            wrap_t: Wrap::ClampToEdge,
+        }
+    }
+
+    #[test]
+    fn bilinear_hits_texel_centres_and_blends_between() {
+        let t = checker();
+        assert_eq!(t.sample(Vec2::new(0.25, 0.25)), Vec3::ZERO);
+        assert_eq!(t.sample(Vec2::new(0.75, 0.25)), Vec3::ONE);
+        assert!(
+            (t.sample(Vec2::new(0.5, 0.25)) - Vec3::splat(0.5))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
+        // Repeat in s: u = 1.25 is u = 0.25.
+        assert_eq!(t.sample(Vec2::new(1.25, 0.25)), Vec3::ZERO);
+        // Clamp in t: far below the image stays on the last row.
+        assert_eq!(t.sample(Vec2::new(0.25, 7.0)), Vec3::ONE);
+    }
+
+    #[test]
+    fn mirrored_repeat_reflects() {
+        assert_eq!(Texture::wrap(-1, 4, Wrap::MirroredRepeat), 0);
+        assert_eq!(Texture::wrap(4, 4, Wrap::MirroredRepeat), 3);
+        assert_eq!(Texture::wrap(5, 4, Wrap::MirroredRepeat), 2);
+        assert_eq!(Texture::wrap(9, 4, Wrap::Repeat), 1);
+    }
+
+    #[test]
+    fn texture_transform_matches_the_extension() {
+        // Rotation by 90 degrees maps (1, 0) to (0, 1) (the GLSL column form).
+        let m = TextureRef::khr_transform([0.5, 0.0], std::f32::consts::FRAC_PI_2, [2.0, 1.0]);
+        let (u, v) = (1.0, 0.0);
+        let (u2, v2) = (m[0] * u + m[1] * v + m[2], m[3] * u + m[4] * v + m[5]);
+        assert!(
+            (u2 - 0.5).abs() < 1e-6 && (v2 - 2.0).abs() < 1e-6,
+            "{u2} {v2}"
+        );
+    }
+}

@@ -1,0 +1,288 @@
+//! glTF import against the real sample assets in ../shared/assets/gltf
+//! (skipped with a notice where that folder is absent), and against small
+//! files written here for the error cases.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use wavetrace::{load_scene, render_scene};
+
+fn assets() -> Option<PathBuf> {
+    common::shared("the glTF asset tests").map(|s| s.join("assets/gltf"))
+}
+
+fn all_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "gltf" || x == "glb") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn render_small(path: &Path, w: u32, h: u32) -> wavetrace::Frame {
+    let mut scene = load_scene(path).unwrap_or_else(|e| panic!("{e}"));
+    scene.settings.width = w;
+    scene.settings.height = h;
+    render_scene(&mut scene, &|_| {})
+}
+
+#[test]
+fn every_asset_renders_or_fails_clearly() {
+    let Some(dir) = assets() else { return };
+    let files = all_files(&dir);
+    assert!(files.len() >= 50, "{} files", files.len());
+    for f in files {
+        match load_scene(&f) {
+            Err(e) => {
+                let msg = e.to_string();
+                // Only IridescenceSuzanne may fail, and it must say why.
+                assert!(
+                    f.to_string_lossy().contains("IridescenceSuzanne"),
+                    "{}: {msg}",
+                    f.display()
+                );
+                assert!(
+                    msg.contains("KHR_materials_iridescence")
+                        && msg.contains("IridescenceSuzanne.glb"),
+                    "{msg}"
+                );
+            }
+            Ok(mut scene) => {
+                assert!(
+                    !f.to_string_lossy().contains("IridescenceSuzanne"),
+                    "must fail"
+                );
+                scene.settings.width = 48;
+                scene.settings.height = 36;
+                let bg = scene.background;
+                let frame = render_scene(&mut scene, &|_| {});
+                assert_eq!(frame.stats.non_finite_pixels, 0, "{}", f.display());
+                let drawn = frame
+                    .film
+                    .pixels
+                    .iter()
+                    .filter(|p| (**p - bg).abs().max_element() > 0.02)
+                    .count();
+                assert!(
+                    drawn > 20,
+                    "{}: only {drawn} pixels show the model",
+                    f.display()
+                );
+            }
+        }
+    }
+}
+
+/// Mean position of the pixels that `pred` picks, in pixels.
+fn centroid(film: &wavetrace::Film, pred: impl Fn(Vec3) -> bool) -> Option<(f32, f32, usize)> {
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0);
+    for y in 0..film.height {
+        for x in 0..film.width {
+            if pred(film.get(x, y)) {
+                sx += x as f32;
+                sy += y as f32;
+                n += 1;
+            }
+        }
+    }
+    (n > 0).then(|| (sx / n as f32, sy / n as f32, n))
+}
+
+#[test]
+fn texture_coordinate_test_squares_are_where_their_labels_say() {
+    let Some(dir) = assets() else { return };
+    for file in [
+        "TextureCoordinateTest/glTF-Binary/TextureCoordinateTest.glb",
+        "TextureCoordinateTest/glTF/TextureCoordinateTest.gltf",
+    ] {
+        let frame = render_small(&dir.join(file), 160, 120);
+        let f = &frame.film;
+        // The squares: yellow "Top Left", orange-red "Top Right", blue
+        // "Bottom Left", green "Bottom Right" (colours from the texture).
+        let yellow = centroid(f, |c| c.x > 0.25 && c.y > 0.25 && c.z < 0.1 * c.x).unwrap();
+        let red = centroid(f, |c| c.x > 0.25 && c.y < 0.5 * c.x && c.z < 0.2 * c.x).unwrap();
+        let blue = centroid(f, |c| c.z > 0.2 && c.x < 0.3 * c.z && c.y < 0.6 * c.z).unwrap();
+        let green = centroid(f, |c| c.y > 0.2 && c.x < 0.5 * c.y && c.z < 0.5 * c.y).unwrap();
+        assert!(
+            yellow.0 < red.0 && blue.0 < green.0,
+            "{file}: left/right {yellow:?} {red:?} {blue:?} {green:?}"
+        );
+        assert!(
+            yellow.1 < blue.1 && red.1 < green.1,
+            "{file}: top/bottom {yellow:?} {red:?} {blue:?} {green:?}"
+        );
+    }
+}
+
+#[test]
+fn orientation_test_arrows_point_along_their_axes() {
+    let Some(dir) = assets() else { return };
+    let frame = render_small(
+        &dir.join("OrientationTest/glTF-Binary/OrientationTest.glb"),
+        160,
+        120,
+    );
+    let f = &frame.film;
+    let (cx, cy) = (80.0, 60.0);
+    // The framing camera looks down -z from +z, a little above and to the
+    // right: +y is up in the image and +x to the right. The green arrow
+    // marks +y, the red one +x.
+    let green = centroid(f, |c| c.y > 0.15 && c.x < 0.4 * c.y && c.z < 0.4 * c.y).unwrap();
+    let red = centroid(f, |c| c.x > 0.15 && c.y < 0.4 * c.x && c.z < 0.4 * c.x).unwrap();
+    assert!(
+        green.1 < cy - 10.0,
+        "green (+y) arrow not above the centre: {green:?}"
+    );
+    assert!(
+        red.0 > cx + 10.0,
+        "red (+x) arrow not right of the centre: {red:?}"
+    );
+}
+
+#[test]
+fn glass_asset_refracts() {
+    let Some(dir) = assets() else { return };
+    let frame = render_small(
+        &dir.join("TransmissionTest/glTF-Binary/TransmissionTest.glb"),
+        80,
+        60,
+    );
+    assert!(frame.stats.refraction_rays > 1000, "{}", frame.stats);
+    assert!(frame.plan.refraction_wave);
+}
+
+#[test]
+fn instancing_shares_one_blas() {
+    let Some(dir) = assets() else { return };
+    let frame = render_small(
+        &dir.join("SimpleInstancing/glTF-Binary/SimpleInstancing.glb"),
+        32,
+        24,
+    );
+    assert_eq!(
+        (frame.accel.blas_builds, frame.accel.tlas_instances),
+        (1, 125)
+    );
+    // Two nodes share one mesh in SimpleMeshes.
+    let frame = render_small(&dir.join("SimpleMeshes/glTF/SimpleMeshes.gltf"), 32, 24);
+    assert_eq!(
+        (frame.accel.blas_builds, frame.accel.tlas_instances),
+        (1, 2)
+    );
+}
+
+#[test]
+fn cameras_points_and_lines_and_scenes() {
+    let Some(dir) = assets() else { return };
+    // Cameras.gltf: its first camera (aspect 1.0) decides the image shape.
+    let scene = load_scene(&dir.join("Cameras/glTF/Cameras.gltf")).unwrap();
+    assert_eq!((scene.settings.width, scene.settings.height), (480, 480));
+    // Points and lines are skipped with a warning naming the mesh.
+    let scene = load_scene(&dir.join("MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf")).unwrap();
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("Points skipped") && w.contains("mesh")),
+        "{:?}",
+        scene.warnings
+    );
+    assert!(
+        scene.warnings.iter().any(|w| w.contains("Lines")),
+        "{:?}",
+        scene.warnings
+    );
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wavetrace-gltf-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn bad_gltf_files_fail_with_clear_errors() {
+    let dir = scratch("bad");
+    let base = r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":36,"uri":"URI"}]}"#;
+    for (uri, expect) in [
+        ("../outside.bin", "escapes the model's folder"),
+        ("missing.bin", "missing.bin"),
+        ("/etc/passwd", "absolute path"),
+        (
+            "data:application/octet-stream;base64,@@@@",
+            "invalid base64",
+        ),
+    ] {
+        let p = write(&dir, "m.gltf", &base.replace("URI", uri));
+        let e = load_scene(&p).err().expect(uri).to_string();
+        assert!(e.contains("m.gltf") && e.contains(expect), "{uri}: {e}");
+    }
+    let p = write(&dir, "garbage.glb", "glTF\u{2}\0\0\0 not really");
+    let e = load_scene(&p).err().unwrap().to_string();
+    assert!(e.contains("garbage.glb"), "{e}");
+    let p = write(
+        &dir,
+        "req.gltf",
+        r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"]}"#,
+    );
+    let e = load_scene(&p).err().unwrap().to_string();
+    assert!(e.contains("KHR_draco_mesh_compression"), "{e}");
+    // A RON object naming a missing glTF file names both.
+    let ron = write(
+        &dir,
+        "s.ron",
+        r#"Scene(camera: (position: (0.0, 0.0, -3.0), look_at: (0.0, 0.0, 0.0)), objects: [(name: "m", shape: Gltf(path: "nope.glb"))])"#,
+    );
+    let e = load_scene(&ron).err().unwrap().to_string();
+    assert!(
+        e.contains("s.ron") && e.contains("object \"m\"") && e.contains("nope.glb"),
+        "{e}"
+    );
+}
+
+#[test]
+fn shipped_gltf_scene_needs_no_external_files() {
+    let mut scene = common::scene("gltf_inline.ron");
+    scene.settings.width = 64;
+    scene.settings.height = 48;
+    let frame = render_scene(&mut scene, &|_| {});
+    // Two glTF meshes (tetrahedron, gem) built once each, plus the sphere.
+    assert_eq!(
+        (frame.accel.blas_builds, frame.accel.tlas_instances),
+        (2, 3)
+    );
+    assert!(
+        frame.stats.refraction_rays > 0,
+        "the glass tetrahedron refracts"
+    );
+}
+
+#[test]
+fn showcase_mixes_gltf_with_spheres_and_glass() {
+    let Some(_) = assets() else { return };
+    let mut scene =
+        load_scene(&common::repo().join("scenes/with_shared_assets/gltf_showcase.ron")).unwrap();
+    scene.settings.width = 64;
+    scene.settings.height = 48;
+    let frame = render_scene(&mut scene, &|_| {});
+    assert!(frame.accel.tlas_instances >= 6 && frame.stats.refraction_rays > 0);
+    assert_eq!(frame.stats.non_finite_pixels, 0);
+}
