@@ -286,3 +286,39 @@ fn showcase_mixes_gltf_with_spheres_and_glass() {
     assert!(frame.accel.tlas_instances >= 6 && frame.stats.refraction_rays > 0);
     assert_eq!(frame.stats.non_finite_pixels, 0);
 }
+
+#[test]
+fn negative_scale_test_rows_match_their_mirrored_halves() {
+    let Some(dir) = assets() else { return };
+    let frame = render_small(
+        &dir.join("NegativeScaleTest/glTF-Binary/NegativeScaleTest.glb"),
+        320,
+        240,
+    );
+    let f = &frame.film;
+    // Green check marks (front faces shown) and red crosses (back faces).
+    let green = |c: Vec3| c.y > 0.2 && c.x < 0.5 * c.y && c.z < 0.5 * c.y;
+    let red = |c: Vec3| c.x > 0.2 && c.y < 0.4 * c.x && c.z < 0.4 * c.x;
+    let rows: Vec<u32> = (0..f.height)
+        .filter(|&y| (0..f.width).any(|x| green(f.get(x, y))))
+        .collect();
+    let mid = (rows[0] + rows[rows.len() - 1]) / 2;
+    let count = |pred: &dyn Fn(Vec3) -> bool, ys: std::ops::Range<u32>| {
+        ys.flat_map(|y| (0..f.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| pred(f.get(x, y)))
+            .count()
+    };
+    let (g1, g2) = (count(&green, 0..mid), count(&green, mid..f.height));
+    let (r1, r2) = (count(&red, 0..mid), count(&red, mid..f.height));
+    // The second row (scale -1) must show what the first (scale 1) shows:
+    // the same checks in the front and sample columns, the same crosses
+    // in the back column.
+    assert!(g1 > 20 && g2 > 20, "checks: {g1} {g2}");
+    let close = |a: usize, b: usize| (a as f64 - b as f64).abs() <= 0.35 * a.max(b) as f64;
+    assert!(close(g1, g2), "checks per row: {g1} vs {g2}");
+    assert!(close(r1, r2), "crosses per row: {r1} vs {r2}");
+    assert!(
+        g1 > r1 && g2 > r2,
+        "more checks than crosses: {g1}/{r1}, {g2}/{r2}"
+    );
+}

@@ -11,6 +11,7 @@ use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::triangle::Triangle;
+use rayon::prelude::*;
 
 use crate::render::scene::Blas;
 use crate::scene::components::{GlobalTransform, MeshGeometry, Shape};
@@ -150,11 +151,18 @@ pub fn sync_accel(world: &mut World, origin: DVec3, params: BvhBuildParams) -> A
         .iter()
         .map(|(e, _)| e)
         .collect();
-    for entity in missing {
-        let blas = {
-            let mesh = world.get::<&MeshGeometry>(entity).expect("queried above");
-            build_blas(&mesh, params)
-        };
+    // Meshes build independently: one per rayon task.
+    let built: Vec<(Entity, Blas)> = {
+        let world = &*world;
+        missing
+            .par_iter()
+            .map(|&entity| {
+                let mesh = world.get::<&MeshGeometry>(entity).expect("queried above");
+                (entity, build_blas(&mesh, params))
+            })
+            .collect()
+    };
+    for (entity, blas) in built {
         world
             .insert_one(entity, BlasHandle(Arc::new(blas)))
             .expect("entity exists");
