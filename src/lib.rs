@@ -29,6 +29,7 @@ pub mod geom;
 pub mod image_io;
 pub mod render;
 pub mod scene;
+pub mod sequence;
 pub mod settings;
 pub mod sweep;
 pub mod systems;
@@ -38,7 +39,7 @@ use std::time::{Duration, Instant};
 pub use error::{Error, Result};
 pub use render::film::Film;
 pub use render::stats::RenderStats;
-pub use scene::{Scene, load_scene, parse_scene};
+pub use scene::{Scene, load_scene, load_scene_with_animation, parse_scene};
 pub use settings::RenderSettings;
 pub use systems::AccelStats;
 

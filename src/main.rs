@@ -13,8 +13,8 @@ use wavetrace::image_io::compare::{compare, diff_image};
 use wavetrace::image_io::{OutputFormat, check_output, read_image, write_image};
 use wavetrace::settings::{Adaptive, BvhQuality};
 use wavetrace::{
-    Error, Frame, RenderSettings, Scene, load_scene, render_scene, render_scene_reference, sweep,
-    tile_count,
+    Error, Frame, RenderSettings, Scene, load_scene, load_scene_with_animation, render_scene,
+    render_scene_reference, sequence, sweep, tile_count,
 };
 
 #[derive(Parser)]
@@ -32,6 +32,8 @@ struct Cli {
 enum Command {
     /// Render a scene to an image (.png, .exr or .hdr, by extension).
     Render(RenderArgs),
+    /// Render an animated scene (RON or glTF) to numbered images.
+    Animate(AnimateArgs),
     /// Compare two images of the same size (EXR, HDR or PNG; PNG is sRGB-decoded).
     Compare(CompareArgs),
     /// Render a scene over a grid of quality knobs and plot time against error.
@@ -89,7 +91,45 @@ struct RenderArgs {
     /// Write 16-bit PNG instead of 8-bit.
     #[arg(long)]
     png16: bool,
+    /// Render the scene posed at this frame of its animation.
+    #[arg(long)]
+    frame: Option<u32>,
     /// No progress bar and no summary.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct AnimateArgs {
+    /// The scene: RON with an `animation` section, or a glTF file.
+    scene: PathBuf,
+    /// Output pattern; the run of # is the zero-padded frame number.
+    #[arg(short, long)]
+    output: PathBuf,
+    #[command(flatten)]
+    size: Overrides,
+    /// Frames A..B (B exclusive); default: the scene's own range.
+    #[arg(long)]
+    frames: Option<String>,
+    /// Render only shard i of n (every n-th frame from A + i).
+    #[arg(long)]
+    shard: Option<String>,
+    /// Skip frames whose image already exists (complete: files are renamed into place).
+    #[arg(long)]
+    resume: bool,
+    /// The glTF animation to play (default: the first).
+    #[arg(long)]
+    animation: Option<String>,
+    /// Samples per pixel, a square k*k.
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Deepest reflection/refraction ray traced.
+    #[arg(long)]
+    max_depth: Option<u32>,
+    /// Write 16-bit PNG instead of 8-bit.
+    #[arg(long)]
+    png16: bool,
+    /// No progress bars and no summary.
     #[arg(short, long)]
     quiet: bool,
 }
@@ -154,6 +194,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render(args).map_err(Failure::from),
+        Command::Animate(args) => animate(args).map_err(Failure::from),
         Command::Compare(args) => compare_images(args),
         Command::Sweep(args) => run_sweep(args).map_err(Failure::from),
     };
@@ -232,6 +273,15 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     }
     s.validate().map_err(Error::Settings)?;
     let settings = *s;
+    if let Some(n) = args.frame {
+        if scene.animation.is_none() {
+            return Err(Error::Settings(format!(
+                "--frame {n}: {} has no animation",
+                args.scene.display()
+            )));
+        }
+        scene.set_frame(n);
+    }
 
     let pool = thread_pool(args.size.threads)?;
     let threads = pool.current_num_threads();
@@ -321,6 +371,118 @@ fn print_summary(
         "{:.2} Mrays/s",
         frame.stats.rays_traced() as f64 / frame.render_time.as_secs_f64().max(1e-9) / 1e6
     );
+}
+
+fn animate(args: AnimateArgs) -> Result<(), Error> {
+    let start = Instant::now();
+    // Check the pattern and the output format before any work.
+    let first_path = sequence::frame_path(&args.output, 0)?;
+    let format = check_output(&first_path, args.png16)?;
+    let mut scene = load_scene_with_animation(&args.scene, args.animation.as_deref())?;
+    if !args.quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
+    let Some(animation) = scene.animation.clone() else {
+        return Err(Error::Settings(format!(
+            "{} has no animation",
+            args.scene.display()
+        )));
+    };
+    apply_size(&mut scene, &args.size);
+    let s = &mut scene.settings;
+    s.samples_per_pixel = args.spp.unwrap_or(s.samples_per_pixel);
+    s.max_depth = args.max_depth.unwrap_or(s.max_depth);
+    s.validate().map_err(Error::Settings)?;
+    let settings = *s;
+    let range = match &args.frames {
+        Some(f) => sequence::parse_frames(f)?,
+        None => animation.frames,
+    };
+    let shard = match &args.shard {
+        Some(s) => sequence::parse_shard(s)?,
+        None => (0, 1),
+    };
+    let frames: Vec<u32> = sequence::shard_frames(range, shard).collect();
+    let pool = thread_pool(args.size.threads)?;
+
+    let bars = indicatif::MultiProgress::with_draw_target(
+        if args.quiet || !std::io::stderr().is_terminal() {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        },
+    );
+    let frame_bar = bars.add(progress_bar(false, frames.len() as u64, "frames"));
+    let tile_bar = bars.add(progress_bar(false, tile_count(&settings), "tiles "));
+
+    struct Row {
+        frame: u32,
+        seconds: f64,
+        what: String,
+    }
+    let mut rows = Vec::new();
+    let mut previous: Option<wavetrace::Film> = None;
+    for &n in &frames {
+        let t0 = Instant::now();
+        let changed = scene.set_frame(n);
+        let path = sequence::frame_path(&args.output, n)?;
+        if args.resume && path.exists() {
+            previous = None;
+            rows.push(Row {
+                frame: n,
+                seconds: 0.0,
+                what: "exists, skipped (--resume)".into(),
+            });
+            frame_bar.inc(1);
+            continue;
+        }
+        let what = match (&previous, changed) {
+            (Some(film), false) => {
+                write_image(film, &path, format, settings.exposure)?;
+                "unchanged: previous frame reused".to_string()
+            }
+            _ => {
+                tile_bar.reset();
+                let frame = pool.install(|| render_scene(&mut scene, &|k| tile_bar.inc(k)));
+                write_image(&frame.film, &path, format, settings.exposure)?;
+                let what = format!(
+                    "{} BLAS built, TLAS over {} instances: BVH {:.2} ms; {} rays",
+                    frame.accel.blas_builds,
+                    frame.accel.tlas_instances,
+                    frame.accel.total_time().as_secs_f64() * 1e3,
+                    frame.stats.rays_traced()
+                );
+                previous = Some(frame.film);
+                what
+            }
+        };
+        rows.push(Row {
+            frame: n,
+            seconds: t0.elapsed().as_secs_f64(),
+            what,
+        });
+        frame_bar.inc(1);
+    }
+    frame_bar.finish_and_clear();
+    tile_bar.finish_and_clear();
+    if !args.quiet {
+        eprintln!(
+            "wrote {} frames of {}..{} (shard {}/{}) to {} in {:.3} s",
+            frames.len(),
+            range.0,
+            range.1,
+            shard.0,
+            shard.1,
+            args.output.display(),
+            start.elapsed().as_secs_f64()
+        );
+        for r in &rows {
+            eprintln!("  frame {:>5}  {:>8.3} s  {}", r.frame, r.seconds, r.what);
+        }
+    }
+    Ok(())
 }
 
 fn compare_images(args: CompareArgs) -> Result<(), Failure> {

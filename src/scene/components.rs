@@ -185,6 +185,10 @@ impl Light {
     }
 }
 
+/// A light as loaded, before animation turned it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaseLight(pub Light);
+
 /// A pinhole camera (CONVENTIONS.md, "Space and camera").
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {

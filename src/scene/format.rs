@@ -24,6 +24,56 @@ pub struct SceneFile {
     pub lights: Vec<LightDesc>,
     #[serde(default)]
     pub objects: Vec<ObjectDesc>,
+    #[serde(default)]
+    pub animation: Option<AnimationDesc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnimationDesc {
+    /// Frames per second (default 24).
+    #[serde(default)]
+    pub fps: Option<f64>,
+    /// Default frame range `(start, end)`, end exclusive (default: 0 to the
+    /// frame of the last key, inclusive).
+    #[serde(default)]
+    pub frames: Option<(u32, u32)>,
+    pub tracks: Vec<TrackDesc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackDesc {
+    pub target: TargetDesc,
+    pub property: PropertyDesc,
+    #[serde(default)]
+    pub interpolation: Option<crate::scene::animation::Interpolation>,
+    /// `(time in seconds, value)`: a triple, or a number for `Vfov`.
+    pub keys: Vec<(f64, KeyValueDesc)>,
+}
+
+#[derive(Debug, Deserialize)]
+pub enum TargetDesc {
+    Object(String),
+    Light(usize),
+    Camera,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+pub enum PropertyDesc {
+    Translation,
+    /// Degrees about x, then y, then z, like an object's transform.
+    Rotation,
+    Scale,
+    LookAt,
+    Vfov,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged, expecting = "a triple (x, y, z) or a number")]
+pub enum KeyValueDesc {
+    Vec3((f64, f64, f64)),
+    Scalar(f64),
 }
 
 #[derive(Debug, Deserialize)]

@@ -15,6 +15,7 @@ use std::sync::Arc;
 use glam::{DAffine3, DQuat, DVec3, Vec2, Vec3};
 use hecs::{Entity, World};
 
+use super::animation::{Interpolation, Keys, Property, Target, Track};
 use super::components::{
     Albedo, GlobalTransform, Light, Material, MaterialRef, MaterialSlots, MeshGeometry, Name,
     Parent, Shape, Transform,
@@ -223,6 +224,8 @@ pub struct Imported {
     pub lights: Vec<(Entity, Light)>,
     /// Entities holding a mesh instance.
     pub instances: Vec<Entity>,
+    /// glTF node index -> its entity.
+    pub nodes: HashMap<usize, Entity>,
     pub warnings: Vec<String>,
 }
 
@@ -260,6 +263,152 @@ pub fn spawn_gltf(
         importer.node(world, &node, root, 0)?;
     }
     Ok(importer.out)
+}
+
+/// The tracks of one of the file's animations (`name`, or the first),
+/// driving the nodes spawned by `imported`, and its length in seconds.
+/// `None` when the file has no animation.
+pub fn gltf_animation(
+    file: &GltfFile,
+    imported: &mut Imported,
+    name: Option<&str>,
+) -> Result<Option<(Vec<Track>, f64)>> {
+    let path = &file.path;
+    let anim = match name {
+        Some(n) => Some(
+            file.doc
+                .animations()
+                .find(|a| a.name() == Some(n))
+                .ok_or_else(|| {
+                    let names: Vec<String> = file
+                        .doc
+                        .animations()
+                        .map(|a| {
+                            a.name()
+                                .map_or_else(|| format!("#{}", a.index()), str::to_string)
+                        })
+                        .collect();
+                    err(
+                        path,
+                        format!("no animation named \"{n}\" (has: {})", names.join(", ")),
+                    )
+                })?,
+        ),
+        None => file.doc.animations().next(),
+    };
+    let Some(anim) = anim else { return Ok(None) };
+    let mut tracks = Vec::new();
+    let mut duration = 0.0f64;
+    for channel in anim.channels() {
+        let node = channel.target().node();
+        let Some(&entity) = imported.nodes.get(&node.index()) else {
+            continue; // a node outside the rendered scene
+        };
+        let reader = channel.reader(|b| file.buffers.get(b.index()).map(|d| d.as_slice()));
+        let times: Vec<f64> = reader
+            .read_inputs()
+            .ok_or_else(|| {
+                err(
+                    path,
+                    format!("animation channel {} has no times", channel.index()),
+                )
+            })?
+            .map(|t| t as f64)
+            .collect();
+        if times.is_empty()
+            || times.windows(2).any(|w| !(w[1] > w[0]))
+            || times.iter().any(|t| !t.is_finite())
+        {
+            return Err(err(
+                path,
+                format!(
+                    "animation channel {}: key times must be finite and increasing",
+                    channel.index()
+                ),
+            ));
+        }
+        duration = duration.max(*times.last().expect("non-empty"));
+        let interpolation = channel.sampler().interpolation();
+        let cubic = interpolation == gltf::animation::Interpolation::CubicSpline;
+        let outputs = reader.read_outputs().ok_or_else(|| {
+            err(
+                path,
+                format!("animation channel {} has no values", channel.index()),
+            )
+        })?;
+        use gltf::animation::util::ReadOutputs;
+        let (property, values): (Property, Vec<[f64; 4]>) = match outputs {
+            ReadOutputs::Translations(it) => (
+                Property::Translation,
+                it.map(|v| [v[0] as f64, v[1] as f64, v[2] as f64, 0.0])
+                    .collect(),
+            ),
+            ReadOutputs::Scales(it) => (
+                Property::Scale,
+                it.map(|v| [v[0] as f64, v[1] as f64, v[2] as f64, 0.0])
+                    .collect(),
+            ),
+            ReadOutputs::Rotations(r) => (
+                Property::Rotation,
+                r.into_f32().map(|v| v.map(|c| c as f64)).collect(),
+            ),
+            ReadOutputs::MorphTargetWeights(_) => {
+                imported.warnings.push(format!(
+                    "{}: animation channel {} drives morph target weights, which are not applied",
+                    path.display(),
+                    channel.index()
+                ));
+                continue;
+            }
+        };
+        let per_key = if cubic { 3 } else { 1 };
+        if values.len() != times.len() * per_key || values.iter().flatten().any(|c| !c.is_finite())
+        {
+            return Err(err(
+                path,
+                format!(
+                    "animation channel {}: {} values for {} keys",
+                    channel.index(),
+                    values.len(),
+                    times.len()
+                ),
+            ));
+        }
+        let keys = if cubic {
+            Keys::CubicSpline(values.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+        } else if property == Property::Rotation {
+            Keys::Quat(
+                values
+                    .iter()
+                    .map(|v| DQuat::from_xyzw(v[0], v[1], v[2], v[3]).normalize())
+                    .collect(),
+            )
+        } else {
+            Keys::Vec3(
+                values
+                    .iter()
+                    .map(|v| DVec3::new(v[0], v[1], v[2]))
+                    .collect(),
+            )
+        };
+        tracks.push(Track {
+            name: format!(
+                "glTF animation {} channel {}",
+                anim.index(),
+                channel.index()
+            ),
+            target: Target::Transform(entity),
+            property,
+            interpolation: match interpolation {
+                gltf::animation::Interpolation::Step => Interpolation::Step,
+                gltf::animation::Interpolation::Linear => Interpolation::Linear,
+                gltf::animation::Interpolation::CubicSpline => Interpolation::Cubic,
+            },
+            times,
+            keys,
+        });
+    }
+    Ok(Some((tracks, duration)))
 }
 
 struct Importer<'a> {
@@ -311,6 +460,14 @@ impl Importer<'_> {
             GlobalTransform(DAffine3::IDENTITY),
             Parent(parent),
         ));
+        self.out.nodes.insert(node.index(), entity);
+        if node.skin().is_some() {
+            self.out.warnings.push(format!(
+                "{}: node {} is skinned; skins are not applied (the mesh renders in its bind pose)",
+                self.file.path.display(),
+                node.index()
+            ));
+        }
 
         if let Some(mesh) = node.mesh() {
             let instancing = node

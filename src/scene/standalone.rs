@@ -7,8 +7,11 @@ use glam::{DAffine3, DVec3, Vec3};
 use hecs::World;
 
 use super::Scene;
-use super::components::{Camera, GlobalTransform, Light, MeshGeometry, Name, Shape, Transform};
-use super::gltf::{read_gltf, spawn_gltf};
+use super::animation::Animation;
+use super::components::{
+    BaseLight, Camera, GlobalTransform, Light, MeshGeometry, Name, Shape, Transform,
+};
+use super::gltf::{gltf_animation, read_gltf, spawn_gltf};
 use super::load::place_lights;
 use crate::error::{Error, Result};
 use crate::settings::RenderSettings;
@@ -25,6 +28,15 @@ pub const DEFAULT_AMBIENT: f32 = 0.1;
 pub const FRAMING_VFOV: f64 = 40.0;
 
 pub fn gltf_scene(path: &Path) -> Result<Scene> {
+    gltf_scene_animated(path, None)
+}
+
+/// Frames per second of a glTF file's animation rendered on its own.
+pub const GLTF_FPS: f64 = 24.0;
+
+/// [`gltf_scene`] with the file's animation `animation` (by name), or its
+/// first, attached: 24 frames per second over the animation's length.
+pub fn gltf_scene_animated(path: &Path, animation: Option<&str>) -> Result<Scene> {
     let file = read_gltf(path)?;
     let mut world = World::new();
     let root = world.spawn((
@@ -32,7 +44,17 @@ pub fn gltf_scene(path: &Path) -> Result<Scene> {
         Transform::default(),
         GlobalTransform(DAffine3::IDENTITY),
     ));
-    let imported = spawn_gltf(&mut world, &file, None, root, None)?;
+    let mut imported = spawn_gltf(&mut world, &file, None, root, None)?;
+    let clip =
+        gltf_animation(&file, &mut imported, animation)?.map(|(tracks, duration)| Animation {
+            fps: GLTF_FPS,
+            frames: (0, (duration * GLTF_FPS).ceil() as u32 + 1),
+            tracks,
+        });
+    // Pose the first frame before framing the camera and placing lights.
+    if let Some(a) = &clip {
+        crate::systems::animate::animate(&mut world, a, a.time_of(a.frames.0));
+    }
     crate::systems::transforms::propagate_transforms(&mut world);
     place_lights(&mut world, &imported.lights);
     let global = |world: &World, e| {
@@ -75,10 +97,11 @@ pub fn gltf_scene(path: &Path) -> Result<Scene> {
         let view = (camera.look_at - camera.position).normalize();
         let right = view.cross(camera.up).normalize();
         let direction = (view + right * 0.5 - camera.up * 1.5).normalize();
-        world.spawn((Light::Directional {
+        let light = Light::Directional {
             direction,
             irradiance: Vec3::splat(DEFAULT_LIGHT_IRRADIANCE),
-        },));
+        };
+        world.spawn((light, BaseLight(light)));
     }
     world.spawn((camera,));
     Ok(Scene {
@@ -88,6 +111,7 @@ pub fn gltf_scene(path: &Path) -> Result<Scene> {
         ambient_light: Vec3::splat(if no_lights { DEFAULT_AMBIENT } else { 0.0 }),
         source: path.to_path_buf(),
         warnings: imported.warnings,
+        animation: clip,
     })
 }
 

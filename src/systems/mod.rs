@@ -1,12 +1,14 @@
 //! Systems: plain functions over hecs queries, run once per frame in this
 //! fixed order by [`run_frame_systems`]:
 //!
+//! 0. [`animate::animate`] (sequences and `--frame`): keyframe tracks -> components
 //! 1. [`transforms::propagate_transforms`]: `Transform` + `Parent` -> `GlobalTransform`
 //! 2. [`accel::sync_accel`]: a BLAS per mesh (built once, cached), a TLAS over instances
 //! 3. [`plan::plan_frame`]: which waves, lights and kernels this frame needs
 //! 4. [`extract::extract`]: World -> [`RenderScene`]
 
 pub mod accel;
+pub mod animate;
 pub mod extract;
 pub mod plan;
 pub mod transforms;

@@ -147,6 +147,7 @@ pub fn build_scene(
         ambient_light: Vec3::ZERO,
         source: "generated".into(),
         warnings: Vec::new(),
+        animation: None,
     }
 }
 

@@ -1,0 +1,307 @@
+//! Animation: keyframed RON scenes and glTF animations rendered to numbered
+//! sequences, frame by frame identical to single renders, sharded and
+//! resumable, without rebuilding mesh BVHs.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use wavetrace::{parse_scene, render_scene};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wavetrace"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wavetrace-anim-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    let o = bin().args(args).output().unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn orbit() -> PathBuf {
+    common::repo().join("scenes/whitted_orbit.ron")
+}
+
+fn animate(dir: &Path, extra: &[&str]) -> Output {
+    let pattern = dir.join("f_####.png");
+    let orbit = orbit();
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "animate".as_ref(),
+        orbit.as_os_str(),
+        "-o".as_ref(),
+        pattern.as_os_str(),
+    ];
+    args.extend(["--width", "48", "--height", "36", "--frames", "0..8"].map(std::ffi::OsStr::new));
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    run(&args)
+}
+
+fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn an_animated_frame_equals_render_at_that_frame() {
+    let dir = scratch("identical");
+    animate(&dir, &[]);
+    let single = dir.join("single.png");
+    run(&[
+        "render".as_ref(),
+        orbit().as_os_str(),
+        "--frame".as_ref(),
+        "5".as_ref(),
+        "--width".as_ref(),
+        "48".as_ref(),
+        "--height".as_ref(),
+        "36".as_ref(),
+        "-q".as_ref(),
+        "-o".as_ref(),
+        single.as_os_str(),
+    ]);
+    assert_eq!(
+        std::fs::read(dir.join("f_0005.png")).unwrap(),
+        std::fs::read(&single).unwrap()
+    );
+    // And the frames really move.
+    assert_ne!(
+        std::fs::read(dir.join("f_0000.png")).unwrap(),
+        std::fs::read(dir.join("f_0005.png")).unwrap()
+    );
+}
+
+#[test]
+fn shards_together_render_every_frame_once() {
+    let whole = scratch("whole");
+    animate(&whole, &[]);
+    let sharded = scratch("sharded");
+    let mut seen = Vec::new();
+    for i in 0..3 {
+        let o = animate(&sharded, &["--shard", &format!("{i}/3")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        for line in err.lines().filter(|l| l.trim_start().starts_with("frame")) {
+            seen.push(
+                line.split_whitespace()
+                    .nth(1)
+                    .unwrap()
+                    .parse::<u32>()
+                    .unwrap(),
+            );
+        }
+    }
+    seen.sort();
+    assert_eq!(seen, (0..8).collect::<Vec<_>>(), "each frame exactly once");
+    assert_eq!(files(&sharded), files(&whole));
+}
+
+#[test]
+fn resume_after_an_interruption_gives_the_same_files() {
+    let whole = scratch("uninterrupted");
+    animate(&whole, &[]);
+    let resumed = scratch("resumed");
+    // The "interrupted" run got through frames 0..3; a killed write leaves
+    // only a hidden temporary file, never a frame, so resume is safe.
+    let o = {
+        let pattern = resumed.join("f_####.png");
+        run(&[
+            "animate".as_ref(),
+            orbit().as_os_str(),
+            "-o".as_ref(),
+            pattern.as_os_str(),
+            "--width".as_ref(),
+            "48".as_ref(),
+            "--height".as_ref(),
+            "36".as_ref(),
+            "--frames".as_ref(),
+            "0..3".as_ref(),
+        ])
+    };
+    assert!(String::from_utf8_lossy(&o.stderr).contains("wrote 3 frames"));
+    std::fs::write(resumed.join(".f_0003.png.99999.tmp"), b"half a frame").unwrap();
+    let o = animate(&resumed, &["--resume"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("skipped (--resume)").count(), 3, "{err}");
+    std::fs::remove_file(resumed.join(".f_0003.png.99999.tmp")).unwrap();
+    assert_eq!(files(&resumed), files(&whole));
+}
+
+const MOVING_MESH: &str = r#"Scene(
+    camera: (position: (0.0, 1.0, -4.0), look_at: (0.0, 0.5, 0.0)),
+    render: (width: 32, height: 24),
+    lights: [ Directional(direction: (0.2, -1.0, 0.3), irradiance: (2.0, 2.0, 2.0)) ],
+    objects: [
+        (name: "floor", shape: Plane),
+        (name: "tri", shape: Mesh(positions: [(-1.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.5, 0.0)], indices: [0, 1, 2])),
+    ],
+    animation: (
+        fps: 10.0,
+        frames: (0, 6),
+        tracks: [
+            (target: Object("tri"), property: Translation, interpolation: Step,
+                keys: [(0.0, (0.0, 0.0, 0.0)), (0.2, (0.3, 0.0, 0.0)), (0.4, (0.6, 0.0, 0.0))]),
+            (target: Object("tri"), property: Rotation, interpolation: Linear,
+                keys: [(0.0, (0.0, 0.0, 0.0)), (0.5, (0.0, 90.0, 0.0))]),
+            (target: Light(0), property: Rotation, interpolation: Linear,
+                keys: [(0.0, (0.0, 0.0, 0.0)), (0.5, (10.0, 0.0, 0.0))]),
+        ],
+    ),
+)"#;
+
+#[test]
+fn meshes_are_not_rebuilt_when_only_transforms_move() {
+    let mut scene = parse_scene(MOVING_MESH, Path::new("moving.ron")).unwrap();
+    let mut builds = Vec::new();
+    let mut films = Vec::new();
+    for f in 0..6 {
+        scene.set_frame(f);
+        let frame = render_scene(&mut scene, &|_| {});
+        builds.push(frame.accel.blas_builds);
+        films.push(frame.film);
+    }
+    assert_eq!(builds, [1, 0, 0, 0, 0, 0]);
+    assert_ne!(films[0], films[3], "the mesh moves");
+}
+
+#[test]
+fn unchanged_frames_are_reused() {
+    let dir = scratch("reuse");
+    let scene = dir.join("still.ron");
+    // Frames 5.. hold still: every track has reached its last key.
+    std::fs::write(
+        &scene,
+        MOVING_MESH.replace("frames: (0, 6)", "frames: (0, 9)"),
+    )
+    .unwrap();
+    let pattern = dir.join("s_##.png");
+    let o = run(&[
+        "animate".as_ref(),
+        scene.as_os_str(),
+        "-o".as_ref(),
+        pattern.as_os_str(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("previous frame reused").count(), 3, "{err}");
+    assert_eq!(
+        std::fs::read(dir.join("s_06.png")).unwrap(),
+        std::fs::read(dir.join("s_05.png")).unwrap()
+    );
+}
+
+#[test]
+fn bad_tracks_name_the_track() {
+    for (from, to, needle) in [
+        (
+            r#"Object("tri"), property: Translation"#,
+            r#"Object("triangle"), property: Translation"#,
+            "no object named \"triangle\"",
+        ),
+        (
+            "(0.2, (0.3, 0.0, 0.0))",
+            "(0.0, (0.3, 0.0, 0.0))",
+            "times must increase",
+        ),
+        (
+            "(0.4, (0.6, 0.0, 0.0))",
+            "(0.4, (NaN, 0.0, 0.0))",
+            "not a finite number",
+        ),
+        (
+            "Light(0), property: Rotation",
+            "Light(3), property: Rotation",
+            "no light 3",
+        ),
+        (
+            "Light(0), property: Rotation",
+            "Light(0), property: Scale",
+            "cannot be animated by Scale",
+        ),
+    ] {
+        assert!(MOVING_MESH.contains(from), "{from}");
+        let e = parse_scene(&MOVING_MESH.replacen(from, to, 1), Path::new("bad.ron"))
+            .err()
+            .expect(to)
+            .to_string();
+        assert!(
+            e.contains("animation track") && e.contains(needle) && e.contains("bad.ron:"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn cesium_milk_truck_rolls_its_wheels() {
+    let Some(shared) = common::shared("the CesiumMilkTruck animation test") else {
+        return;
+    };
+    let path = shared.join("assets/gltf/CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb");
+    let mut scene = wavetrace::load_scene(&path).unwrap();
+    let anim = scene.animation.clone().expect("the truck is animated");
+    assert!(
+        anim.frames.1 > 10 && anim.tracks.len() >= 2,
+        "{:?}",
+        anim.frames
+    );
+    scene.settings.width = 320;
+    scene.settings.height = 240;
+    // The tracks turn the wheel nodes: their rotations differ between frames.
+    use wavetrace::scene::animation::Target;
+    let rotations = |scene: &wavetrace::Scene| -> Vec<glam::DQuat> {
+        anim.tracks
+            .iter()
+            .filter_map(|t| match t.target {
+                Target::Transform(e) => scene
+                    .world
+                    .get::<&wavetrace::scene::components::Transform>(e)
+                    .ok()
+                    .map(|tr| tr.rotation),
+                _ => None,
+            })
+            .collect()
+    };
+    let before = rotations(&scene);
+    let first = render_scene(&mut scene, &|_| {}).film;
+    let quarter = anim.frames.1 / 4;
+    scene.set_frame(quarter);
+    let after = rotations(&scene);
+    let turned = before
+        .iter()
+        .zip(&after)
+        .filter(|(a, b)| a.dot(**b).abs() < 0.999)
+        .count();
+    assert!(turned >= 2, "{turned} wheel nodes turned");
+    let later = render_scene(&mut scene, &|_| {});
+    assert_eq!(later.accel.blas_builds, 0);
+    let moved = first
+        .pixels
+        .iter()
+        .zip(&later.film.pixels)
+        .filter(|(a, b)| (**a - **b).abs().max_element() > 1e-3)
+        .count();
+    // Wheels turning about their axles change only the few pixels of the
+    // hub details (their tyres are round): some pixels, and not the body.
+    // A wrong axis would wobble the wheels and change far more.
+    assert!(moved > 0, "no pixel changed: the wheels should turn");
+    assert!(moved < first.pixels.len() / 100, "{moved} pixels changed");
+}
