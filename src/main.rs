@@ -56,7 +56,7 @@ struct Overrides {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// The scene file (RON).
+    /// The scene: a RON file, or a glTF file (.gltf, .glb) rendered on its own.
     scene: PathBuf,
     /// Output image: .png (8-bit sRGB), .exr (linear float), .hdr (RGBE).
     #[arg(short, long)]
