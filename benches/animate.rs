@@ -38,7 +38,8 @@ fn separate(path: &Path, width: u32, height: u32) -> Vec<Film> {
 
 fn animate(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut cases: Vec<(&str, PathBuf)> = vec![("whitted_orbit", root.join("scenes/whitted_orbit.ron"))];
+    let mut cases: Vec<(&str, PathBuf)> =
+        vec![("whitted_orbit", root.join("scenes/whitted_orbit.ron"))];
     let truck = root.join("../shared/assets/gltf/CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb");
     if truck.exists() {
         cases.push(("cesium_milk_truck", truck));
@@ -48,8 +49,12 @@ fn animate(c: &mut Criterion) {
     let mut group = c.benchmark_group("24_frames_320x240");
     group.sample_size(10);
     for (name, path) in &cases {
-        group.bench_function(format!("{name}/sequence"), |b| b.iter(|| sequence(path, 320, 240)));
-        group.bench_function(format!("{name}/separate_renders"), |b| b.iter(|| separate(path, 320, 240)));
+        group.bench_function(format!("{name}/sequence"), |b| {
+            b.iter(|| sequence(path, 320, 240))
+        });
+        group.bench_function(format!("{name}/separate_renders"), |b| {
+            b.iter(|| separate(path, 320, 240))
+        });
     }
     group.finish();
 }

@@ -7,14 +7,15 @@
 
 use std::path::Path;
 
+mod common;
+
+use common::sphere_mesh;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use glam::Vec3;
 use wavetrace::render::capture::capture_rays;
 use wavetrace::render::rays::RayBatch;
 use wavetrace::render::reference::render_recursive;
 use wavetrace::render::render_frame;
 use wavetrace::render::trace::{intersect, occluded};
-use wavetrace::scene::components::MeshGeometry;
 use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::build_blas;
 use wavetrace::systems::run_frame_systems;
@@ -57,36 +58,6 @@ fn wave_kinds(c: &mut Criterion) {
         })
     });
     group.finish();
-}
-
-/// A UV sphere of about 2 n^2 triangles.
-fn sphere_mesh(n: u32) -> MeshGeometry {
-    let mut positions = Vec::new();
-    for r in 0..=n {
-        let theta = std::f32::consts::PI * r as f32 / n as f32;
-        for s in 0..n {
-            let phi = 2.0 * std::f32::consts::PI * s as f32 / n as f32;
-            positions.push(Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                theta.sin() * phi.sin(),
-            ));
-        }
-    }
-    let v = |r: u32, s: u32| r * n + s % n;
-    let mut indices = Vec::new();
-    for r in 0..n {
-        for s in 0..n {
-            indices.push([v(r, s), v(r, s + 1), v(r + 1, s + 1)]);
-            indices.push([v(r, s), v(r + 1, s + 1), v(r + 1, s)]);
-        }
-    }
-    MeshGeometry {
-        positions,
-        normals: None,
-        indices,
-        ..Default::default()
-    }
 }
 
 fn bvh_build(c: &mut Criterion) {

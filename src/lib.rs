@@ -60,19 +60,9 @@ pub struct Frame {
 /// current rayon pool. `progress` is called with 1 per finished tile; see
 /// [`tile_count`].
 pub fn render_scene(scene: &mut Scene, progress: &(dyn Fn(u64) + Sync)) -> Frame {
-    let start = Instant::now();
-    let (render_scene, accel) = systems::run_frame_systems(scene);
-    let systems_time = start.elapsed();
-    let start = Instant::now();
-    let (film, stats) = render::render_frame(&render_scene, &scene.settings, progress);
-    Frame {
-        film,
-        stats,
-        accel,
-        plan: render_scene.plan.clone(),
-        systems_time,
-        render_time: start.elapsed(),
-    }
+    frame_with(scene, |rs, settings| {
+        render::render_frame(rs, settings, progress)
+    })
 }
 
 /// Renders the scene with the recursive reference integrator (see
@@ -80,12 +70,21 @@ pub fn render_scene(scene: &mut Scene, progress: &(dyn Fn(u64) + Sync)) -> Frame
 /// settings as they are: see [`RenderSettings::reference`] for the
 /// reference preset. `progress` gets 1 per finished row.
 pub fn render_scene_reference(scene: &mut Scene, progress: &(dyn Fn(u64) + Sync)) -> Frame {
+    frame_with(scene, |rs, settings| {
+        render::reference::render_recursive(rs, settings, progress)
+    })
+}
+
+/// Runs the frame systems, then `integrate`, timing both.
+fn frame_with(
+    scene: &mut Scene,
+    integrate: impl FnOnce(&render::scene::RenderScene, &RenderSettings) -> (Film, RenderStats),
+) -> Frame {
     let start = Instant::now();
     let (render_scene, accel) = systems::run_frame_systems(scene);
     let systems_time = start.elapsed();
     let start = Instant::now();
-    let (film, stats) =
-        render::reference::render_recursive(&render_scene, &scene.settings, progress);
+    let (film, stats) = integrate(&render_scene, &scene.settings);
     Frame {
         film,
         stats,

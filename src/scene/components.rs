@@ -177,6 +177,41 @@ pub enum Light {
 }
 
 impl Light {
+    /// The light moved by `m`: positions transformed, directions turned
+    /// (and renormalised).
+    pub fn transformed(&self, m: &DAffine3) -> Light {
+        let turn = |d: DVec3| m.transform_vector3(d).try_normalize().unwrap_or(d);
+        match *self {
+            Light::Directional {
+                direction,
+                irradiance,
+            } => Light::Directional {
+                direction: turn(direction),
+                irradiance,
+            },
+            Light::Point {
+                position,
+                intensity,
+            } => Light::Point {
+                position: m.transform_point3(position),
+                intensity,
+            },
+            Light::Spot {
+                position,
+                direction,
+                intensity,
+                cos_inner,
+                cos_outer,
+            } => Light::Spot {
+                position: m.transform_point3(position),
+                direction: turn(direction),
+                intensity,
+                cos_inner,
+                cos_outer,
+            },
+        }
+    }
+
     pub fn power(&self) -> Vec3 {
         match *self {
             Light::Directional { irradiance, .. } => irradiance,

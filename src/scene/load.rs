@@ -32,40 +32,7 @@ pub(crate) fn place_lights(world: &mut World, lights: &[(Entity, Light)]) {
             .get::<&GlobalTransform>(node)
             .map(|g| g.0)
             .unwrap_or(glam::DAffine3::IDENTITY);
-        let dir = |d: DVec3| {
-            g.transform_vector3(d)
-                .try_normalize()
-                .unwrap_or(DVec3::NEG_Z)
-        };
-        let placed = match light {
-            Light::Directional {
-                direction,
-                irradiance,
-            } => Light::Directional {
-                direction: dir(direction),
-                irradiance,
-            },
-            Light::Point {
-                position,
-                intensity,
-            } => Light::Point {
-                position: g.transform_point3(position),
-                intensity,
-            },
-            Light::Spot {
-                position,
-                direction,
-                intensity,
-                cos_inner,
-                cos_outer,
-            } => Light::Spot {
-                position: g.transform_point3(position),
-                direction: dir(direction),
-                intensity,
-                cos_inner,
-                cos_outer,
-            },
-        };
+        let placed = light.transformed(&g);
         world.spawn((placed, BaseLight(placed)));
     }
 }

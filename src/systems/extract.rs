@@ -112,21 +112,24 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3)
         .lights
         .iter()
         .map(|&e| {
-            let light = *world.get::<&Light>(e).expect("light entity");
-            let rel = |p: DVec3| Vec3A::from((p - origin).as_vec3());
+            let light = world
+                .get::<&Light>(e)
+                .expect("light entity")
+                .transformed(&to_render);
+            let f32v = |p: DVec3| Vec3A::from(p.as_vec3());
             match light {
                 Light::Directional {
                     direction,
                     irradiance,
                 } => RenderLight::Directional {
-                    to_light: (-direction).as_vec3().into(),
+                    to_light: f32v(-direction),
                     irradiance,
                 },
                 Light::Point {
                     position,
                     intensity,
                 } => RenderLight::Point {
-                    position: rel(position),
+                    position: f32v(position),
                     intensity,
                 },
                 Light::Spot {
@@ -136,8 +139,8 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3)
                     cos_inner,
                     cos_outer,
                 } => RenderLight::Spot {
-                    position: rel(position),
-                    direction: direction.as_vec3().into(),
+                    position: f32v(position),
+                    direction: f32v(direction),
                     intensity,
                     cos_inner,
                     cos_outer,
