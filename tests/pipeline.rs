@@ -276,3 +276,46 @@ fn negative_zero_direction_components_still_hit() {
         assert!(occluded(&rs, o, d, f32::INFINITY), "{d}");
     }
 }
+
+#[test]
+fn mirrored_meshes_keep_outward_normals() {
+    // A unit cube with counter-clockwise outward faces, under a plain and a
+    // mirroring (negative determinant) scale: rays from outside always meet
+    // the outward side, so glass would refract inward.
+    use wavetrace::render::shade::surface;
+    use wavetrace::render::trace::intersect;
+    let cube = r#"Mesh(
+        positions: [(-0.5, -0.5, -0.5), (0.5, -0.5, -0.5), (0.5, 0.5, -0.5), (-0.5, 0.5, -0.5),
+                    (-0.5, -0.5, 0.5), (0.5, -0.5, 0.5), (0.5, 0.5, 0.5), (-0.5, 0.5, 0.5)],
+        indices: [0, 2, 1, 0, 3, 2, 4, 5, 6, 4, 6, 7, 0, 4, 7, 0, 7, 3, 1, 2, 6, 1, 6, 5, 0, 1, 5, 0, 5, 4, 3, 7, 6, 3, 6, 2])"#;
+    for scale in [
+        "(1.0, 1.0, 1.0)",
+        "(-1.0, 1.0, 1.0)",
+        "(1.0, -2.0, 1.0)",
+        "(-1.0, -1.0, -1.0)",
+    ] {
+        let text = format!(
+            r#"Scene(camera: (position: (0.0, 0.0, -5.0), look_at: (0.0, 0.0, 0.0)),
+                objects: [(name: "cube", shape: {cube}, transform: (scale: {scale}, rotation: (10.0, 20.0, 0.0)))])"#
+        );
+        let mut scene = parse_scene(&text, std::path::Path::new("cube.ron")).unwrap();
+        let rs = common::extract(&mut scene);
+        let mut hits = 0;
+        for (o, d) in [
+            (glam::Vec3A::new(0.0, 0.0, 0.0), glam::Vec3A::Z),
+            (glam::Vec3A::new(5.0, 0.1, 5.0), -glam::Vec3A::X),
+            (glam::Vec3A::new(0.05, 5.0, 5.0), -glam::Vec3A::Y),
+        ] {
+            let h = intersect(&rs, o, d, f32::INFINITY);
+            assert!(h.is_hit(), "scale {scale}");
+            let s = surface(&rs, o, d, &h);
+            assert!(
+                s.ng.dot(d) < 0.0,
+                "scale {scale}: inward normal {} for ray {d}",
+                s.ng
+            );
+            hits += 1;
+        }
+        assert_eq!(hits, 3);
+    }
+}
