@@ -305,3 +305,34 @@ fn cesium_milk_truck_rolls_its_wheels() {
     assert!(moved > 0, "no pixel changed: the wheels should turn");
     assert!(moved < first.pixels.len() / 100, "{moved} pixels changed");
 }
+
+#[test]
+fn a_gltf_object_in_a_ron_scene_plays_its_named_animation() {
+    let Some(_) = common::shared("the glTF-in-RON animation test") else {
+        return;
+    };
+    let mut scene =
+        wavetrace::load_scene(&common::repo().join("scenes/with_shared_assets/gltf_showcase.ron"))
+            .unwrap();
+    let anim = scene
+        .animation
+        .clone()
+        .expect("the truck's Wheels animation");
+    assert_eq!(anim.fps, 24.0);
+    assert!(anim.tracks.len() >= 2 && anim.frames.1 > 10);
+    assert!(scene.set_frame(5), "frame 5 turns the wheels");
+    // A name the file does not have is an error naming the ones it has.
+    let text =
+        std::fs::read_to_string(common::repo().join("scenes/with_shared_assets/gltf_showcase.ron"))
+            .unwrap();
+    let bad = text.replace("animation: \"Wheels\"", "animation: \"Doors\"");
+    let path = common::repo().join("scenes/with_shared_assets/__bad.ron");
+    let e = wavetrace::parse_scene(&bad, &path)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("no animation named \"Doors\"") && e.contains("Wheels"),
+        "{e}"
+    );
+}

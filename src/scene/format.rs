@@ -186,6 +186,9 @@ pub enum ShapeDesc {
         path: String,
         #[serde(default)]
         scene: Option<usize>,
+        /// A glTF animation (by name) to play with the scene's animation.
+        #[serde(default)]
+        animation: Option<String>,
     },
     Mesh {
         positions: Vec<(f32, f32, f32)>,

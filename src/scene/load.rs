@@ -273,6 +273,8 @@ impl<'a> Validator<'a> {
         let mut default_material = None;
         let mut warnings = Vec::new();
         let mut gltf_lights = Vec::new();
+        let mut gltf_tracks = Vec::new();
+        let mut gltf_duration = 0.0f64;
 
         for (index, obj) in file.objects.iter().enumerate() {
             let locus = Locus::Object {
@@ -306,7 +308,12 @@ impl<'a> Validator<'a> {
                 .name
                 .clone()
                 .unwrap_or_else(|| format!("object {index}"));
-            if let ShapeDesc::Gltf { path, scene } = &obj.shape {
+            if let ShapeDesc::Gltf {
+                path,
+                scene,
+                animation,
+            } = &obj.shape
+            {
                 let base = self.file.parent().unwrap_or(Path::new("."));
                 let file = super::gltf::read_gltf(&base.join(path)).map_err(|e| match e {
                     Error::Io { path: p, source } => self.err(
@@ -321,13 +328,21 @@ impl<'a> Validator<'a> {
                     transform,
                     GlobalTransform(transform.to_affine()),
                 ));
-                let imported = super::gltf::spawn_gltf(
+                let mut imported = super::gltf::spawn_gltf(
                     &mut world,
                     &file,
                     *scene,
                     root,
                     obj.material.as_ref().map(|_| material),
                 )?;
+                if let Some(name) = animation {
+                    let (tracks, duration) =
+                        super::gltf::gltf_animation(&file, &mut imported, Some(name))?.ok_or_else(
+                            || self.err(locus, "animation", "the glTF file has no animation"),
+                        )?;
+                    gltf_tracks.extend(tracks);
+                    gltf_duration = gltf_duration.max(duration);
+                }
                 warnings.extend(imported.warnings);
                 gltf_lights.extend(imported.lights);
                 continue;
@@ -343,10 +358,23 @@ impl<'a> Validator<'a> {
             object_entities.insert(name, entity);
         }
         place_lights(&mut world, &gltf_lights);
-        let animation = match &file.animation {
+        let mut animation = match &file.animation {
             Some(a) => Some(self.animation(a, camera_entity, &light_entities, &object_entities)?),
             None => None,
         };
+        if !gltf_tracks.is_empty() {
+            // glTF tracks join the scene's animation, or make one at the
+            // glTF default of 24 fps over their length.
+            let a = animation.get_or_insert_with(|| Animation {
+                fps: super::standalone::GLTF_FPS,
+                frames: (
+                    0,
+                    (gltf_duration * super::standalone::GLTF_FPS).ceil() as u32 + 1,
+                ),
+                tracks: Vec::new(),
+            });
+            a.tracks.extend(gltf_tracks);
+        }
 
         Ok(Scene {
             world,
