@@ -3,8 +3,46 @@
 
 mod common;
 
+use glam::DVec3;
 use wavetrace::image_io::read_image;
 use wavetrace::render_scene;
+
+/// Whether the camera ray through pixel (x, y)'s centre passes within
+/// `margin * r` of the glass sphere (centre (0.8, 0.75, -0.6), r 0.75), or
+/// sees it in the mirror sphere's reflection: the footprint where rays
+/// bounce inside glass and each renderer's ray-offset scheme decides
+/// which cell of the minified checkerboard a sample lands in.
+fn sees_glass(x: u32, y: u32, margin: f64) -> bool {
+    let pos = DVec3::new(0.0, 1.6, -5.0);
+    let f = (DVec3::new(0.0, 0.9, 0.0) - pos).normalize();
+    let r = f.cross(DVec3::Y).normalize();
+    let u = r.cross(f);
+    let tan = 20f64.to_radians().tan();
+    let (s, t) = ((x as f64 + 0.5) / 640.0, (y as f64 + 0.5) / 480.0);
+    let d =
+        (f + (2.0 * s - 1.0) * tan * (640.0 / 480.0) * r + (1.0 - 2.0 * t) * tan * u).normalize();
+    let near = |o: DVec3, d: DVec3, c: DVec3, rad: f64| {
+        let oc = c - o;
+        let along = oc.dot(d).max(0.0);
+        (oc - along * d).length() < rad
+    };
+    let glass = DVec3::new(0.8, 0.75, -0.6);
+    if near(pos, d, glass, 0.75 * margin) {
+        return true;
+    }
+    // Reflected in the mirror sphere (centre (-0.9, 1.0, 1.2), r 1).
+    let m = DVec3::new(-0.9, 1.0, 1.2);
+    let oc = pos - m;
+    let b = oc.dot(d);
+    let disc = b * b - (oc.length_squared() - 1.0);
+    if disc > 0.0 {
+        let hit = pos + (-b - disc.sqrt()) * d;
+        let n = (hit - m).normalize();
+        let refl = d - 2.0 * d.dot(n) * n;
+        return near(hit, refl, glass, 0.75 * margin);
+    }
+    false
+}
 
 #[test]
 fn whitted_matches_independent_reference() {
@@ -12,44 +50,51 @@ fn whitted_matches_independent_reference() {
         return;
     };
     let reference = read_image(&shared.join("scenes/whitted1980.ref16.exr")).unwrap();
+    assert_eq!((reference.width, reference.height), (640, 480));
     let mut scene = common::scene("whitted.ron");
     scene.settings.samples_per_pixel = 16;
     assert_eq!((scene.settings.width, scene.settings.height), (640, 480));
-    let frame = render_scene(&mut scene, &|_| {});
-    assert_eq!((reference.width, reference.height), (640, 480));
+    let ours = render_scene(&mut scene, &|_| {}).film;
 
-    let n = reference.pixels.len();
-    let mut max_err = 0.0f32;
-    let mut over_1e3 = 0;
-    let mut over_1e2 = 0;
+    let (mut outside, mut outside_over, mut glass, mut glass_over, mut glass_over_1e2) =
+        (0, 0, 0, 0, 0);
     let mut sum_sq = 0.0f64;
-    for (a, b) in frame.film.pixels.iter().zip(&reference.pixels) {
-        let e = (*a - *b).abs().max_element();
-        max_err = max_err.max(e);
-        sum_sq += (e as f64).powi(2);
-        if e > 1e-3 {
-            over_1e3 += 1;
-        }
-        if e > 1e-2 {
-            over_1e2 += 1;
+    for y in 0..480 {
+        for x in 0..640 {
+            let e = (ours.get(x, y) - reference.get(x, y)).abs().max_element();
+            sum_sq += (e as f64).powi(2);
+            if sees_glass(x, y, 1.02) {
+                glass += 1;
+                glass_over += (e > 1e-3) as usize;
+                glass_over_1e2 += (e > 1e-2) as usize;
+            } else {
+                outside += 1;
+                outside_over += (e > 1e-3) as usize;
+            }
         }
     }
-    let rmse = (sum_sq / n as f64).sqrt();
+    let rmse = (sum_sq / (640.0 * 480.0)).sqrt();
     eprintln!(
-        "vs reference: rmse {rmse:.3e}, max {max_err:.3e}, {over_1e3} px > 1e-3, {over_1e2} px > 1e-2"
+        "vs reference: rmse {rmse:.3e}; outside the glass {outside_over} of {outside} pixels > 1e-3; \
+         through the glass {glass_over} of {glass} > 1e-3, {glass_over_1e2} > 1e-2"
     );
-    // Float noise everywhere but on silhouettes and in the two bands where
-    // the glass sphere minifies the far checkerboard to many cells per
-    // pixel: there, which cell a sample lands in depends on the renderer's
-    // ray-offset scheme (moving our offsets to a fixed 1e-4 along the normal
-    // halves the count). Those bands hold under 1% of the image.
+    // Everywhere rays do not pass through glass: float noise but for
+    // silhouette pixels, at most 0.1% of them.
     assert!(
-        over_1e3 * 100 <= n,
-        "{over_1e3} pixels differ by more than 1e-3"
+        outside_over * 1000 <= outside,
+        "{outside_over} of {outside} pixels off the glass differ by > 1e-3"
+    );
+    // Through the glass, each renderer's offsets decide samples in the
+    // minified checkerboard bands (a fixed 1e-4 normal offset in place of
+    // ours halves the count): a quarter of those pixels may differ by more
+    // than 1e-3, a tenth by more than 1e-2.
+    assert!(
+        glass_over * 4 <= glass,
+        "{glass_over} of {glass} glass pixels differ by > 1e-3"
     );
     assert!(
-        over_1e2 * 200 <= n,
-        "{over_1e2} pixels differ by more than 1e-2"
+        glass_over_1e2 * 10 <= glass,
+        "{glass_over_1e2} of {glass} glass pixels differ by > 1e-2"
     );
     assert!(rmse < 2e-3, "rmse {rmse}");
 }
