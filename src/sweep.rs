@@ -24,6 +24,17 @@ pub struct SweepPoint {
 }
 
 impl SweepPoint {
+    /// "grid 16, depth 8, min weight 0.0001, BVH medium".
+    pub fn knobs(&self) -> String {
+        format!(
+            "{}, depth {}, min weight {}, BVH {}",
+            self.anti_aliasing(),
+            self.settings.max_depth,
+            self.settings.min_weight,
+            self.settings.bvh_quality.name()
+        )
+    }
+
     /// "grid 16" or "adaptive 0.05/3".
     pub fn anti_aliasing(&self) -> String {
         match self.settings.adaptive {
@@ -280,11 +291,8 @@ pub fn svg(points: &[SweepPoint], title: &str) -> String {
         let (px, py) = (x(p.seconds), y(p.metrics.rmse));
         let colour = if p.pareto { "crimson" } else { "steelblue" };
         let tip = format!(
-            "{}, depth {}, min weight {}, BVH {}: {:.3} s, RMSE {:.2e}",
-            p.anti_aliasing(),
-            p.settings.max_depth,
-            p.settings.min_weight,
-            p.settings.bvh_quality.name(),
+            "{}: {:.3} s, RMSE {:.2e}",
+            p.knobs(),
             p.seconds,
             p.metrics.rmse
         );

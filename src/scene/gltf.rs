@@ -549,27 +549,18 @@ impl Importer<'_> {
                     )
                 })?;
             let get = |b: gltf::Buffer| self.file.buffers.get(b.index()).map(|d| d.as_slice());
-            let values: Vec<Vec<f32>> = match n {
+            let values: Option<Vec<Vec<f32>>> = match n {
                 3 => gltf::accessor::Iter::<[f32; 3]>::new(accessor, get)
-                    .ok_or_else(|| {
-                        err(
-                            &self.file.path,
-                            format!("EXT_mesh_gpu_instancing {name}: unreadable accessor"),
-                        )
-                    })?
-                    .map(|v| v.to_vec())
-                    .collect(),
+                    .map(|it| it.map(|v| v.to_vec()).collect()),
                 _ => gltf::accessor::Iter::<[f32; 4]>::new(accessor, get)
-                    .ok_or_else(|| {
-                        err(
-                            &self.file.path,
-                            format!("EXT_mesh_gpu_instancing {name}: unreadable accessor"),
-                        )
-                    })?
-                    .map(|v| v.to_vec())
-                    .collect(),
+                    .map(|it| it.map(|v| v.to_vec()).collect()),
             };
-            Ok(Some(values))
+            values.map(Some).ok_or_else(|| {
+                err(
+                    &self.file.path,
+                    format!("EXT_mesh_gpu_instancing {name}: unreadable accessor"),
+                )
+            })
         };
         let t = read("TRANSLATION", 3)?;
         let r = read("ROTATION", 4)?;
