@@ -1,27 +1,36 @@
-//! A 24-frame sequence rendered in one process (one World: meshes' BLAS
-//! built once, unchanged frames reused) against 24 separate loads and
-//! renders of the same frames.
+//! A 24-frame sequence rendered in one process by the library's sequence
+//! loop (one World: meshes' BLAS built once, unchanged frames reused)
+//! against 24 separate loads and renders of the same frames.
 //!
 //! cargo bench --bench animate
 
 use std::path::{Path, PathBuf};
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use wavetrace::sequence::{FrameSink, SequenceProgress, render_sequence};
 use wavetrace::{Film, load_scene, render_scene};
+
+/// Keeps the frames in memory.
+struct Films(Vec<Film>);
+
+impl FrameSink for Films {
+    fn store(&mut self, _frame: u32, film: &Film) -> wavetrace::Result<()> {
+        self.0.push(film.clone());
+        Ok(())
+    }
+}
 
 fn sequence(path: &Path, width: u32, height: u32) -> Vec<Film> {
     let mut scene = load_scene(path).expect("scene loads");
     scene.settings.width = width;
     scene.settings.height = height;
-    let mut films: Vec<Film> = Vec::with_capacity(24);
-    for f in 0..24 {
-        let changed = scene.set_frame(f);
-        match films.last() {
-            Some(prev) if !changed => films.push(prev.clone()),
-            _ => films.push(render_scene(&mut scene, &|_| {}).film),
-        }
-    }
-    films
+    let mut films = Films(Vec::with_capacity(24));
+    let progress = SequenceProgress {
+        tile: &|_| {},
+        frame: &|_| {},
+    };
+    render_sequence(&mut scene, 0..24, &mut films, &progress).expect("in memory");
+    films.0
 }
 
 fn separate(path: &Path, width: u32, height: u32) -> Vec<Film> {
@@ -30,7 +39,7 @@ fn separate(path: &Path, width: u32, height: u32) -> Vec<Film> {
             let mut scene = load_scene(path).expect("scene loads");
             scene.settings.width = width;
             scene.settings.height = height;
-            scene.set_frame(f);
+            scene.frame = Some(f);
             render_scene(&mut scene, &|_| {}).film
         })
         .collect()

@@ -36,7 +36,7 @@ fn gltf(c: &mut Criterion) {
         group.bench_function(format!("{name}/bvh_build"), |b| {
             b.iter_batched(
                 || wavetrace::load_scene(&path).expect("asset loads"),
-                |mut scene| run_frame_systems(&mut scene).1,
+                |mut scene| run_frame_systems(&mut scene).accel,
                 BatchSize::LargeInput,
             )
         });

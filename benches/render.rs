@@ -16,7 +16,7 @@ fn frame(c: &mut Criterion) {
     for spp in [1u32, 16] {
         let mut scene = wavetrace::load_scene(&path).expect("shipped scene loads");
         scene.settings.samples_per_pixel = spp;
-        let (rs, _) = run_frame_systems(&mut scene);
+        let rs = run_frame_systems(&mut scene).render;
         let settings = scene.settings;
         let (_, stats) = render_frame(&rs, &settings, &|_| {});
         group.throughput(Throughput::Elements(stats.rays_traced()));

@@ -30,7 +30,7 @@ fn wave_kinds(c: &mut Criterion) {
     let mut scene = wavetrace::load_scene(&scene_path("glass_floor.ron")).expect("shipped scene");
     scene.settings.width = 320;
     scene.settings.height = 240;
-    let (rs, _) = run_frame_systems(&mut scene);
+    let rs = run_frame_systems(&mut scene).render;
     let rays = capture_rays(&rs, &scene.settings);
     let mut group = c.benchmark_group("wave_kind_glass_floor_320x240");
     group.sample_size(20);
@@ -77,7 +77,7 @@ fn waves_vs_recursive(c: &mut Criterion) {
     let mut scene = wavetrace::load_scene(&scene_path("whitted.ron")).expect("shipped scene");
     scene.settings.width = 320;
     scene.settings.height = 240;
-    let (rs, _) = run_frame_systems(&mut scene);
+    let rs = run_frame_systems(&mut scene).render;
     let settings = scene.settings;
     let (_, stats) = render_frame(&rs, &settings, &|_| {});
     let mut group = c.benchmark_group("whitted_320x240_integrator");

@@ -2,18 +2,19 @@
 //! The work is done by the library.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use wavetrace::image_io::compare::{compare, diff_image};
 use wavetrace::image_io::{OutputFormat, check_output, read_image, write_image};
-use wavetrace::settings::{Adaptive, BvhQuality};
+use wavetrace::sequence::{ImageFiles, SequenceProgress, frame_path};
+use wavetrace::settings::{ImageSize, Overrides};
 use wavetrace::{
-    Error, Frame, RenderSettings, Scene, load_scene, load_scene_with_animation, render_scene,
+    Error, RenderSettings, Scene, load_scene, load_scene_with_animation, render_scene,
     render_scene_reference, sequence, sweep, tile_count,
 };
 
@@ -40,20 +41,6 @@ enum Command {
     Sweep(SweepArgs),
 }
 
-/// Settings shared by `render` and `sweep`.
-#[derive(clap::Args)]
-struct Overrides {
-    /// Image width in pixels (overrides the scene).
-    #[arg(long)]
-    width: Option<u32>,
-    /// Image height in pixels (overrides the scene).
-    #[arg(long)]
-    height: Option<u32>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-}
-
 #[derive(clap::Args)]
 struct RenderArgs {
     /// The scene: a RON file, or a glTF file (.gltf, .glb) rendered on its own.
@@ -62,32 +49,14 @@ struct RenderArgs {
     #[arg(short, long)]
     output: PathBuf,
     #[command(flatten)]
-    size: Overrides,
-    /// Samples per pixel, a square k*k on a regular sub-pixel grid.
+    overrides: Overrides,
+    /// Worker threads (default: all cores).
     #[arg(long)]
-    spp: Option<u32>,
-    /// Deepest reflection/refraction ray traced.
-    #[arg(long)]
-    max_depth: Option<u32>,
-    /// Cull secondary rays whose weight is below this (0 disables culling).
-    #[arg(long)]
-    min_weight: Option<f32>,
-    /// Adaptive anti-aliasing: split squares whose corners differ by more than this.
-    #[arg(long)]
-    adaptive_threshold: Option<f32>,
-    /// Adaptive anti-aliasing: deepest subdivision level.
-    #[arg(long)]
-    adaptive_level: Option<u32>,
-    /// BVH build preset: fastest, very-fast, fast, medium, slow, very-slow.
-    #[arg(long, value_parser = parse_quality)]
-    bvh_quality: Option<BvhQuality>,
+    threads: Option<usize>,
     /// Render the reference: the recursive integrator, 256 spp (or --spp),
     /// max depth 32 (or --max-depth), culling only below 1e-6 of a sample.
     #[arg(long)]
     reference: bool,
-    /// Linear exposure scale for PNG output.
-    #[arg(long)]
-    exposure: Option<f32>,
     /// Write 16-bit PNG instead of 8-bit.
     #[arg(long)]
     png16: bool,
@@ -107,7 +76,10 @@ struct AnimateArgs {
     #[arg(short, long)]
     output: PathBuf,
     #[command(flatten)]
-    size: Overrides,
+    overrides: Overrides,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
     /// Frames A..B (B exclusive); default: the scene's own range.
     #[arg(long)]
     frames: Option<String>,
@@ -120,12 +92,6 @@ struct AnimateArgs {
     /// The glTF animation to play (default: the first).
     #[arg(long)]
     animation: Option<String>,
-    /// Samples per pixel, a square k*k.
-    #[arg(long)]
-    spp: Option<u32>,
-    /// Deepest reflection/refraction ray traced.
-    #[arg(long)]
-    max_depth: Option<u32>,
     /// Write 16-bit PNG instead of 8-bit.
     #[arg(long)]
     png16: bool,
@@ -162,20 +128,16 @@ struct SweepArgs {
     #[arg(short, long, default_value = ".")]
     out_dir: PathBuf,
     #[command(flatten)]
-    size: Overrides,
+    size: ImageSize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
     /// Renders per setting; the fastest counts.
     #[arg(long, default_value_t = 2)]
     repeats: u32,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
-}
-
-fn parse_quality(s: &str) -> Result<BvhQuality, String> {
-    BvhQuality::from_name(s).ok_or_else(|| {
-        let names: Vec<&str> = BvhQuality::ALL.iter().map(|q| q.name()).collect();
-        format!("unknown BVH quality `{s}` (one of {})", names.join(", "))
-    })
 }
 
 /// A command's failure: an error to print, or a verdict (exit 1, already reported).
@@ -235,44 +197,28 @@ fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-fn apply_size(scene: &mut Scene, size: &Overrides) {
-    let s = &mut scene.settings;
-    s.width = size.width.unwrap_or(s.width);
-    s.height = size.height.unwrap_or(s.height);
+fn warn(quiet: bool, scene: &Scene) {
+    if !quiet {
+        for w in &scene.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
 }
 
 fn render(args: RenderArgs) -> Result<(), Error> {
     let start = Instant::now();
     let format = check_output(&args.output, args.png16)?;
     let mut scene = load_scene(&args.scene)?;
-    if !args.quiet {
-        for w in &scene.warnings {
-            eprintln!("warning: {w}");
-        }
-    }
-    apply_size(&mut scene, &args.size);
-    let s = &mut scene.settings;
-    s.samples_per_pixel = args.spp.unwrap_or(s.samples_per_pixel);
-    s.max_depth = args.max_depth.unwrap_or(s.max_depth);
-    s.min_weight = args.min_weight.unwrap_or(s.min_weight);
-    s.exposure = args.exposure.unwrap_or(s.exposure);
-    s.bvh_quality = args.bvh_quality.unwrap_or(s.bvh_quality);
-    if args.adaptive_threshold.is_some() || args.adaptive_level.is_some() {
-        let a = s.adaptive.unwrap_or_default();
-        s.adaptive = Some(Adaptive {
-            threshold: args.adaptive_threshold.unwrap_or(a.threshold),
-            max_level: args.adaptive_level.unwrap_or(a.max_level),
-        });
-    }
+    warn(args.quiet, &scene);
+    let o = &args.overrides;
+    o.apply(&mut scene.settings);
     if args.reference {
-        *s = s.reference(
-            args.spp.unwrap_or(RenderSettings::REFERENCE_SPP),
-            args.max_depth
-                .unwrap_or(RenderSettings::REFERENCE_MAX_DEPTH),
+        scene.settings = scene.settings.reference(
+            o.spp.unwrap_or(RenderSettings::REFERENCE_SPP),
+            o.max_depth.unwrap_or(RenderSettings::REFERENCE_MAX_DEPTH),
         );
     }
-    s.validate().map_err(Error::Settings)?;
-    let settings = *s;
+    scene.settings.validate().map_err(Error::Settings)?;
     if let Some(n) = args.frame {
         if scene.animation.is_none() {
             return Err(Error::Settings(format!(
@@ -280,12 +226,12 @@ fn render(args: RenderArgs) -> Result<(), Error> {
                 args.scene.display()
             )));
         }
-        scene.set_frame(n);
+        scene.frame = Some(n);
     }
 
-    let pool = thread_pool(args.size.threads)?;
-    let threads = pool.current_num_threads();
-    let frame: Frame = if args.reference {
+    let pool = thread_pool(args.threads)?;
+    let settings = scene.settings;
+    let frame = if args.reference {
         let bar = progress_bar(args.quiet, settings.height as u64, "reference rows");
         let f = pool.install(|| render_scene_reference(&mut scene, &|n| bar.inc(n)));
         bar.finish_and_clear();
@@ -296,106 +242,25 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         bar.finish_and_clear();
         f
     };
-
     write_image(&frame.film, &args.output, format, settings.exposure)?;
-
     if !args.quiet {
-        print_summary(
-            &args.output,
-            &settings,
-            threads,
-            &frame,
-            start.elapsed(),
-            args.reference,
-        );
+        eprintln!("{}", frame.summary(&args.output, start.elapsed()));
     }
     Ok(())
-}
-
-fn print_summary(
-    output: &Path,
-    settings: &RenderSettings,
-    threads: usize,
-    frame: &Frame,
-    wall: std::time::Duration,
-    reference: bool,
-) {
-    let sampling = match settings.adaptive {
-        None => format!("{} spp", settings.samples_per_pixel),
-        Some(a) => format!(
-            "adaptive, threshold {} max level {}",
-            a.threshold, a.max_level
-        ),
-    };
-    eprintln!(
-        "wrote {} ({}x{}, {sampling}, max depth {}, {} threads{})",
-        output.display(),
-        settings.width,
-        settings.height,
-        settings.max_depth,
-        threads,
-        if reference {
-            ", reference: recursive integrator, min weight 1e-6"
-        } else {
-            ""
-        }
-    );
-    eprintln!(
-        "wall {:.3} s  (systems {:.3} ms of which BVH build {:.3} ms [{} BLAS built, TLAS over {} instances, {}], render {:.3} s)",
-        wall.as_secs_f64(),
-        frame.systems_time.as_secs_f64() * 1e3,
-        frame.accel.total_time().as_secs_f64() * 1e3,
-        frame.accel.blas_builds,
-        frame.accel.tlas_instances,
-        settings.bvh_quality.name(),
-        frame.render_time.as_secs_f64()
-    );
-    let plan = &frame.plan;
-    let waves: Vec<&str> = [
-        (plan.shadow_wave, "shadow"),
-        (plan.reflection_wave, "reflection"),
-        (plan.refraction_wave, "refraction"),
-    ]
-    .iter()
-    .filter_map(|&(on, name)| on.then_some(name))
-    .collect();
-    eprintln!(
-        "planned waves: camera{}{}  ({} lights, {} dropped with zero power)",
-        if waves.is_empty() { "" } else { ", " },
-        waves.join(", "),
-        plan.lights.len(),
-        plan.dark_lights
-    );
-    eprintln!("{}", frame.stats);
-    eprintln!(
-        "{:.2} Mrays/s",
-        frame.stats.rays_traced() as f64 / frame.render_time.as_secs_f64().max(1e-9) / 1e6
-    );
 }
 
 fn animate(args: AnimateArgs) -> Result<(), Error> {
     let start = Instant::now();
     // Check the pattern and the output format before any work.
-    let first_path = sequence::frame_path(&args.output, 0)?;
-    let format = check_output(&first_path, args.png16)?;
+    let format = check_output(&frame_path(&args.output, 0)?, args.png16)?;
     let mut scene = load_scene_with_animation(&args.scene, args.animation.as_deref())?;
-    if !args.quiet {
-        for w in &scene.warnings {
-            eprintln!("warning: {w}");
-        }
-    }
-    let Some(animation) = scene.animation.clone() else {
+    warn(args.quiet, &scene);
+    let Some(animation) = &scene.animation else {
         return Err(Error::Settings(format!(
             "{} has no animation",
             args.scene.display()
         )));
     };
-    apply_size(&mut scene, &args.size);
-    let s = &mut scene.settings;
-    s.samples_per_pixel = args.spp.unwrap_or(s.samples_per_pixel);
-    s.max_depth = args.max_depth.unwrap_or(s.max_depth);
-    s.validate().map_err(Error::Settings)?;
-    let settings = *s;
     let range = match &args.frames {
         Some(f) => sequence::parse_frames(f)?,
         None => animation.frames,
@@ -404,73 +269,40 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
         Some(s) => sequence::parse_shard(s)?,
         None => (0, 1),
     };
+    args.overrides.apply(&mut scene.settings);
+    scene.settings.validate().map_err(Error::Settings)?;
+    let settings = scene.settings;
     let frames: Vec<u32> = sequence::shard_frames(range, shard).collect();
-    let pool = thread_pool(args.size.threads)?;
+    let pool = thread_pool(args.threads)?;
 
-    let bars = indicatif::MultiProgress::with_draw_target(
-        if args.quiet || !std::io::stderr().is_terminal() {
-            ProgressDrawTarget::hidden()
-        } else {
-            ProgressDrawTarget::stderr()
-        },
-    );
+    let bars = MultiProgress::with_draw_target(if args.quiet || !std::io::stderr().is_terminal() {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    });
     let frame_bar = bars.add(progress_bar(false, frames.len() as u64, "frames"));
     let tile_bar = bars.add(progress_bar(false, tile_count(&settings), "tiles "));
-
-    struct Row {
-        frame: u32,
-        seconds: f64,
-        what: String,
-    }
-    let mut rows = Vec::new();
-    let mut previous: Option<wavetrace::Film> = None;
-    for &n in &frames {
-        let t0 = Instant::now();
-        let changed = scene.set_frame(n);
-        let path = sequence::frame_path(&args.output, n)?;
-        if args.resume && path.exists() {
-            previous = None;
-            rows.push(Row {
-                frame: n,
-                seconds: 0.0,
-                what: "exists, skipped (--resume)".into(),
-            });
+    let mut sink = ImageFiles {
+        pattern: &args.output,
+        format,
+        exposure: settings.exposure,
+        resume: args.resume,
+    };
+    let progress = SequenceProgress {
+        tile: &|k| tile_bar.inc(k),
+        frame: &|_| {
             frame_bar.inc(1);
-            continue;
-        }
-        let what = match (&previous, changed) {
-            (Some(film), false) => {
-                write_image(film, &path, format, settings.exposure)?;
-                "unchanged: previous frame reused".to_string()
-            }
-            _ => {
-                tile_bar.reset();
-                let frame = pool.install(|| render_scene(&mut scene, &|k| tile_bar.inc(k)));
-                write_image(&frame.film, &path, format, settings.exposure)?;
-                let what = format!(
-                    "{} BLAS built, TLAS over {} instances: BVH {:.2} ms; {} rays",
-                    frame.accel.blas_builds,
-                    frame.accel.tlas_instances,
-                    frame.accel.total_time().as_secs_f64() * 1e3,
-                    frame.stats.rays_traced()
-                );
-                previous = Some(frame.film);
-                what
-            }
-        };
-        rows.push(Row {
-            frame: n,
-            seconds: t0.elapsed().as_secs_f64(),
-            what,
-        });
-        frame_bar.inc(1);
-    }
+            tile_bar.reset();
+        },
+    };
+    let reports =
+        pool.install(|| sequence::render_sequence(&mut scene, frames, &mut sink, &progress))?;
     frame_bar.finish_and_clear();
     tile_bar.finish_and_clear();
     if !args.quiet {
         eprintln!(
             "wrote {} frames of {}..{} (shard {}/{}) to {} in {:.3} s",
-            frames.len(),
+            reports.len(),
             range.0,
             range.1,
             shard.0,
@@ -478,8 +310,8 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
             args.output.display(),
             start.elapsed().as_secs_f64()
         );
-        for r in &rows {
-            eprintln!("  frame {:>5}  {:>8.3} s  {}", r.frame, r.seconds, r.what);
+        for r in &reports {
+            eprintln!("  {r}");
         }
     }
     Ok(())
@@ -503,16 +335,7 @@ fn compare_images(args: CompareArgs) -> Result<(), Failure> {
             args.b.display()
         ),
     })?;
-    println!("rmse          {:.6e}", m.rmse);
-    println!("psnr          {:.3} dB (peak 1)", m.psnr);
-    println!("mean abs      {:.6e}", m.mean_abs);
-    println!("max abs       {:.6e}", m.max_abs);
-    println!("relative mse  {:.6e}", m.rel_mse);
-    println!(
-        "over {:.3e}   {:.4}% of pixels",
-        m.tolerance,
-        m.over_tolerance * 100.0
-    );
+    println!("{m}");
     if let Some(path) = &args.diff {
         write_image(&diff_image(&a, &b, None), path, OutputFormat::Png8, 1.0)?;
     }
@@ -528,7 +351,7 @@ fn compare_images(args: CompareArgs) -> Result<(), Failure> {
 fn run_sweep(args: SweepArgs) -> Result<(), Error> {
     let reference = read_image(&args.reference)?;
     let mut scene = load_scene(&args.scene)?;
-    apply_size(&mut scene, &args.size);
+    args.size.apply(&mut scene.settings);
     if (scene.settings.width, scene.settings.height) != (reference.width, reference.height) {
         return Err(Error::Settings(format!(
             "the reference {} is {}x{} but the sweep renders {}x{}: pass --width/--height",
@@ -546,7 +369,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), Error> {
         )));
     }
     let grid = sweep::default_grid(&scene.settings);
-    let pool = thread_pool(args.size.threads)?;
+    let pool = thread_pool(args.threads)?;
     let bar = progress_bar(args.quiet, grid.len() as u64, "sweeping");
     let points = pool.install(|| {
         sweep::run_sweep(&args.scene, &reference, &grid, args.repeats, &|n| {
@@ -555,13 +378,6 @@ fn run_sweep(args: SweepArgs) -> Result<(), Error> {
     })?;
     bar.finish_and_clear();
 
-    let stem = args
-        .scene
-        .file_stem()
-        .map_or("sweep".to_string(), |s| s.to_string_lossy().into_owned());
-    let csv = args.out_dir.join(format!("{stem}.csv"));
-    let svg = args.out_dir.join(format!("{stem}.svg"));
-    sweep::write_text(&csv, &sweep::csv(&points))?;
     let title = format!(
         "{} at {}x{}, {} threads: time against error",
         args.scene.display(),
@@ -569,7 +385,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), Error> {
         reference.height,
         pool.current_num_threads()
     );
-    sweep::write_text(&svg, &sweep::svg(&points, &title))?;
+    let (csv, svg) = sweep::write_report(&args.out_dir, &args.scene, &points, &title)?;
     println!("{}", sweep::pareto_table(&points));
     eprintln!("wrote {} and {}", csv.display(), svg.display());
     Ok(())

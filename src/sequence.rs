@@ -1,8 +1,16 @@
-//! Image sequences: numbered output paths, frame ranges and shards.
+//! Image sequences: numbered output paths, frame ranges and shards, and
+//! the sequence loop that poses, renders and stores frame after frame in
+//! one world (meshes' BLAS built once, unchanged frames reused).
 
+use std::fmt;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use crate::error::{Error, Result};
+use crate::image_io::{OutputFormat, write_image};
+use crate::render::film::Film;
+use crate::scene::Scene;
+use crate::systems::AccelStats;
 
 /// `out/frame_####.png` with frame 7 -> `out/frame_0007.png`: the last run
 /// of `#` in the file name becomes the zero-padded frame number (wider
@@ -68,6 +76,134 @@ pub fn parse_shard(s: &str) -> Result<(u32, u32)> {
 /// starting at `start + i`. The n shards together cover each frame once.
 pub fn shard_frames((start, end): (u32, u32), (i, n): (u32, u32)) -> impl Iterator<Item = u32> {
     (start..end).filter(move |f| (f - start) % n == i)
+}
+
+/// Where the frames of a sequence go.
+pub trait FrameSink {
+    /// Whether `frame` is already stored (resuming): it is skipped.
+    fn exists(&mut self, _frame: u32) -> bool {
+        false
+    }
+    /// Stores a finished frame.
+    fn store(&mut self, frame: u32, film: &Film) -> Result<()>;
+}
+
+/// Frames as numbered image files: `pattern` with its run of `#` replaced
+/// by the frame number (see [`frame_path`]).
+pub struct ImageFiles<'a> {
+    pub pattern: &'a Path,
+    pub format: OutputFormat,
+    pub exposure: f32,
+    /// Frames whose file exists are skipped.
+    pub resume: bool,
+}
+
+impl FrameSink for ImageFiles<'_> {
+    fn exists(&mut self, frame: u32) -> bool {
+        self.resume && frame_path(self.pattern, frame).is_ok_and(|p| p.exists())
+    }
+    fn store(&mut self, frame: u32, film: &Film) -> Result<()> {
+        write_image(
+            film,
+            &frame_path(self.pattern, frame)?,
+            self.format,
+            self.exposure,
+        )
+    }
+}
+
+/// What happened to one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Outcome {
+    Rendered {
+        accel: AccelStats,
+        rays: u64,
+    },
+    /// Nothing moved since the previous frame: its image was stored again.
+    Reused,
+    /// Already stored; not rendered.
+    Skipped,
+}
+
+/// One line of a sequence's report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameReport {
+    pub frame: u32,
+    pub seconds: f64,
+    pub outcome: Outcome,
+}
+
+impl fmt::Display for FrameReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "frame {:>5}  {:>8.3} s  ", self.frame, self.seconds)?;
+        match self.outcome {
+            Outcome::Rendered { accel, rays } => write!(
+                f,
+                "{} BLAS built, TLAS over {} instances: BVH {:.2} ms; {rays} rays",
+                accel.blas_builds,
+                accel.tlas_instances,
+                accel.total_time().as_secs_f64() * 1e3,
+            ),
+            Outcome::Reused => write!(f, "unchanged: previous frame reused"),
+            Outcome::Skipped => write!(f, "exists, skipped (--resume)"),
+        }
+    }
+}
+
+/// Progress callbacks of [`render_sequence`].
+pub struct SequenceProgress<'a> {
+    /// 1 per finished tile, from the worker threads.
+    pub tile: &'a (dyn Fn(u64) + Sync),
+    /// After each frame.
+    pub frame: &'a (dyn Fn(&FrameReport) + Sync),
+}
+
+/// Poses `scene` at each of `frames` in turn and stores its image in
+/// `sink`: rendered on the current rayon pool, or the previous frame's
+/// image again when nothing moved, or nothing when the sink has it already.
+pub fn render_sequence(
+    scene: &mut Scene,
+    frames: impl IntoIterator<Item = u32>,
+    sink: &mut impl FrameSink,
+    progress: &SequenceProgress,
+) -> Result<Vec<FrameReport>> {
+    let mut reports = Vec::new();
+    let mut previous: Option<Film> = None;
+    for frame in frames {
+        let start = Instant::now();
+        let changed = crate::pose_frame(scene, frame);
+        let outcome = if sink.exists(frame) {
+            previous = None;
+            Outcome::Skipped
+        } else {
+            match (&previous, changed) {
+                (Some(film), false) => {
+                    sink.store(frame, film)?;
+                    Outcome::Reused
+                }
+                _ => {
+                    let rendered = crate::render_scene(scene, progress.tile);
+                    sink.store(frame, &rendered.film)?;
+                    previous = Some(rendered.film);
+                    Outcome::Rendered {
+                        accel: rendered.accel,
+                        rays: rendered.stats.rays_traced(),
+                    }
+                }
+            }
+        };
+        let report = FrameReport {
+            frame,
+            seconds: match outcome {
+                Outcome::Skipped => 0.0,
+                _ => start.elapsed().as_secs_f64(),
+            },
+            outcome,
+        };
+        (progress.frame)(&report);
+        reports.push(report);
+    }
+    Ok(reports)
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Render settings: from the scene file's `render` section, overridden by the
-//! command line.
+//! command line ([`Overrides`], the same flags for `render` and `animate`).
+//! A shared leaf: the loaders fill them in, the renderer reads them.
 
 /// What a frame is rendered with. Every field has a default; see README.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,6 +20,74 @@ pub struct RenderSettings {
     pub adaptive: Option<Adaptive>,
     /// BVH builder preset.
     pub bvh_quality: BvhQuality,
+}
+
+/// The image size flags, shared by every command that renders.
+#[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
+pub struct ImageSize {
+    /// Image width in pixels (overrides the scene).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (overrides the scene).
+    #[arg(long)]
+    pub height: Option<u32>,
+}
+
+impl ImageSize {
+    pub fn apply(&self, s: &mut RenderSettings) {
+        s.width = self.width.unwrap_or(s.width);
+        s.height = self.height.unwrap_or(s.height);
+    }
+}
+
+/// Settings given on the command line over the scene's own: one set of
+/// flags for `render` and `animate` alike.
+#[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
+pub struct Overrides {
+    #[command(flatten)]
+    pub size: ImageSize,
+    /// Samples per pixel, a square k*k on a regular sub-pixel grid.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Deepest reflection/refraction ray traced.
+    #[arg(long)]
+    pub max_depth: Option<u32>,
+    /// Cull secondary rays whose weight is below this (0 disables culling).
+    #[arg(long)]
+    pub min_weight: Option<f32>,
+    /// Linear exposure scale for PNG output.
+    #[arg(long)]
+    pub exposure: Option<f32>,
+    /// Adaptive anti-aliasing: split squares whose corners differ by more than this.
+    #[arg(long)]
+    pub adaptive_threshold: Option<f32>,
+    /// Adaptive anti-aliasing: deepest subdivision level.
+    #[arg(long)]
+    pub adaptive_level: Option<u32>,
+    /// BVH build preset: fastest, very-fast, fast, medium, slow, very-slow.
+    #[arg(long, value_parser = BvhQuality::parse)]
+    pub bvh_quality: Option<BvhQuality>,
+}
+
+impl Overrides {
+    /// Writes every given flag over `s`; either adaptive flag turns
+    /// adaptive anti-aliasing on, the other taking the scene's value or the
+    /// default.
+    pub fn apply(&self, s: &mut RenderSettings) {
+        self.size.apply(s);
+        s.samples_per_pixel = self.spp.unwrap_or(s.samples_per_pixel);
+        s.max_depth = self.max_depth.unwrap_or(s.max_depth);
+        s.min_weight = self.min_weight.unwrap_or(s.min_weight);
+        s.exposure = self.exposure.unwrap_or(s.exposure);
+        s.bvh_quality = self.bvh_quality.unwrap_or(s.bvh_quality);
+        if self.adaptive_threshold.is_some() || self.adaptive_level.is_some() {
+            let a = s.adaptive.unwrap_or_default();
+            s.adaptive = Some(Adaptive {
+                threshold: self.adaptive_threshold.unwrap_or(a.threshold),
+                max_level: self.adaptive_level.unwrap_or(a.max_level),
+            });
+        }
+    }
 }
 
 /// Whitted's (1980) adaptive anti-aliasing: trace pixel corners and
@@ -87,6 +156,14 @@ impl BvhQuality {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|q| q.name() == name)
     }
+
+    /// [`Self::from_name`], with a message listing the names.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = Self::ALL.iter().map(|q| q.name()).collect();
+            format!("unknown BVH quality `{name}` (one of {})", names.join(", "))
+        })
+    }
 }
 
 impl Default for RenderSettings {
@@ -133,13 +210,6 @@ impl RenderSettings {
 
     pub const REFERENCE_SPP: u32 = 256;
     pub const REFERENCE_MAX_DEPTH: u32 = 32;
-
-    /// The path weight below which a secondary ray is culled. Path weights
-    /// carry each sample's 1/spp share of its pixel, so the threshold is
-    /// scaled by it: `min_weight` is relative to a whole sample.
-    pub fn cull_threshold(&self) -> f32 {
-        self.min_weight / self.samples_per_pixel as f32
-    }
 
     /// Checks the ranges the renderer relies on.
     pub fn validate(&self) -> Result<(), String> {
@@ -195,5 +265,64 @@ impl RenderSettings {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_replace_only_what_is_given() {
+        let scene = RenderSettings {
+            width: 100,
+            max_depth: 3,
+            adaptive: Some(Adaptive {
+                threshold: 0.2,
+                max_level: 1,
+            }),
+            ..Default::default()
+        };
+        let mut s = scene;
+        Overrides::default().apply(&mut s);
+        assert_eq!(s, scene);
+        let o = Overrides {
+            size: ImageSize {
+                width: None,
+                height: Some(7),
+            },
+            exposure: Some(0.5),
+            adaptive_level: Some(3),
+            ..Default::default()
+        };
+        o.apply(&mut s);
+        assert_eq!(
+            (s.width, s.height, s.max_depth, s.exposure),
+            (100, 7, 3, 0.5)
+        );
+        // The level is given, the threshold kept from the scene.
+        assert_eq!(
+            s.adaptive,
+            Some(Adaptive {
+                threshold: 0.2,
+                max_level: 3
+            })
+        );
+        let mut plain = RenderSettings::default();
+        Overrides {
+            adaptive_threshold: Some(0.1),
+            ..Default::default()
+        }
+        .apply(&mut plain);
+        assert_eq!(
+            plain.adaptive.map(|a| a.max_level),
+            Some(Adaptive::default().max_level)
+        );
+        assert_eq!(BvhQuality::parse("slow"), Ok(BvhQuality::Slow));
+        assert!(
+            BvhQuality::parse("quick")
+                .unwrap_err()
+                .contains("very-fast")
+        );
     }
 }

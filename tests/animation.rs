@@ -175,7 +175,7 @@ fn meshes_are_not_rebuilt_when_only_transforms_move() {
     let mut builds = Vec::new();
     let mut films = Vec::new();
     for f in 0..6 {
-        scene.set_frame(f);
+        scene.frame = Some(f);
         let frame = render_scene(&mut scene, &|_| {});
         builds.push(frame.accel.blas_builds);
         films.push(frame.film);
@@ -280,10 +280,12 @@ fn cesium_milk_truck_rolls_its_wheels() {
             })
             .collect()
     };
-    let before = rotations(&scene);
+    // Loaded, the scene is set to the first frame; rendering poses it.
+    assert_eq!(scene.frame, Some(anim.frames.0));
     let first = render_scene(&mut scene, &|_| {}).film;
+    let before = rotations(&scene);
     let quarter = anim.frames.1 / 4;
-    scene.set_frame(quarter);
+    assert!(wavetrace::pose_frame(&mut scene, quarter));
     let after = rotations(&scene);
     let turned = before
         .iter()
@@ -320,7 +322,10 @@ fn a_gltf_object_in_a_ron_scene_plays_its_named_animation() {
         .expect("the truck's Wheels animation");
     assert_eq!(anim.fps, 24.0);
     assert!(anim.tracks.len() >= 2 && anim.frames.1 > 10);
-    assert!(scene.set_frame(5), "frame 5 turns the wheels");
+    assert!(
+        wavetrace::pose_frame(&mut scene, 5),
+        "frame 5 turns the wheels"
+    );
     // A name the file does not have is an error naming the ones it has.
     let text =
         std::fs::read_to_string(common::repo().join("scenes/with_shared_assets/gltf_showcase.ron"))
@@ -335,4 +340,165 @@ fn a_gltf_object_in_a_ron_scene_plays_its_named_animation() {
         e.contains("no animation named \"Doors\"") && e.contains("Wheels"),
         "{e}"
     );
+}
+
+/// Standard base64 (with padding), for the glTF test files below.
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u32) << 16
+            | (*c.get(1).unwrap_or(&0) as u32) << 8
+            | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+/// A glTF file: node "rig" slides from x = 0 to x = 2 over one second
+/// (frames 0 to 24); a point light of intensity 10 sits 2 above it; a camera
+/// looks straight down from 5 above either the rig (`camera_on_rig`) or the
+/// origin; a white Lambert floor quad lies in y = 0.
+fn rig_gltf(dir: &Path, camera_on_rig: bool) -> PathBuf {
+    let floats: [f32; 20] = [
+        0.0, 1.0, // key times
+        0.0, 0.0, 0.0, 2.0, 0.0, 0.0, // rig translations
+        -10.0, 0.0, -10.0, 10.0, 0.0, -10.0, 10.0, 0.0, 10.0, -10.0, 0.0, 10.0, // floor
+    ];
+    let mut bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    bytes.extend([0u16, 2, 1, 0, 3, 2].iter().flat_map(|i| i.to_le_bytes()));
+    let (rig_children, root_nodes) = if camera_on_rig {
+        ("[1, 2]", "[0, 3]")
+    } else {
+        ("[1]", "[0, 2, 3]")
+    };
+    // Rotation -90 degrees about x: the camera's -z looks down -y.
+    let h = std::f32::consts::FRAC_1_SQRT_2;
+    let json = format!(
+        r#"{{
+  "asset": {{"version": "2.0"}},
+  "extensionsUsed": ["KHR_lights_punctual"],
+  "extensions": {{"KHR_lights_punctual": {{"lights": [{{"type": "point", "intensity": 10.0}}]}}}},
+  "scene": 0,
+  "scenes": [{{"nodes": {root_nodes}}}],
+  "nodes": [
+    {{"name": "rig", "children": {rig_children}}},
+    {{"name": "lamp", "translation": [0, 2, 0], "extensions": {{"KHR_lights_punctual": {{"light": 0}}}}}},
+    {{"name": "eye", "translation": [0, 5, 0], "rotation": [-{h}, 0, 0, {h}], "camera": 0}},
+    {{"name": "floor", "mesh": 0}}
+  ],
+  "cameras": [{{"type": "perspective", "perspective": {{"yfov": 0.5, "znear": 0.01, "aspectRatio": 1.0}}}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 2}}, "indices": 3}}]}}],
+  "animations": [{{"channels": [{{"sampler": 0, "target": {{"node": 0, "path": "translation"}}}}],
+                  "samplers": [{{"input": 0, "output": 1, "interpolation": "LINEAR"}}]}}],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]}},
+    {{"bufferView": 0, "byteOffset": 8, "componentType": 5126, "count": 2, "type": "VEC3"}},
+    {{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-10, 0, -10], "max": [10, 0, 10]}},
+    {{"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}}
+  ],
+  "bufferViews": [
+    {{"buffer": 0, "byteOffset": 0, "byteLength": 32}},
+    {{"buffer": 0, "byteOffset": 32, "byteLength": 48, "target": 34962}},
+    {{"buffer": 0, "byteOffset": 80, "byteLength": 12, "target": 34963}}
+  ],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}]
+}}"#,
+        len = bytes.len(),
+        data = base64(&bytes),
+    );
+    let path = dir.join(if camera_on_rig {
+        "eye_on_rig.gltf"
+    } else {
+        "lamp_on_rig.gltf"
+    });
+    std::fs::write(&path, json).unwrap();
+    path
+}
+
+#[test]
+fn a_light_on_an_animated_gltf_node_moves_with_it() {
+    let dir = scratch("lamp-on-rig");
+    let mut scene = wavetrace::load_scene(&rig_gltf(&dir, false)).unwrap();
+    // An odd size puts the centre pixel's ray straight down at the origin.
+    scene.settings.width = 65;
+    scene.settings.height = 65;
+    let mut centre = |frame: u32| {
+        scene.frame = Some(frame);
+        let f = render_scene(&mut scene, &|_| {});
+        let world = wavetrace::systems::run_frame_systems(&mut scene).render;
+        let wavetrace::light::Light::Point { position, .. } = world.lights[0] else {
+            panic!("a point light")
+        };
+        (f.film.get(32, 32), world.origin + position.as_dvec3())
+    };
+    // Frame 0: the lamp 2 above the origin; radiance of the white floor
+    // below it: (1/pi) I cos / r^2 = 10 / (4 pi).
+    let (l0, p0) = centre(0);
+    assert!(
+        (p0 - glam::DVec3::new(0.0, 2.0, 0.0)).length() < 1e-6,
+        "{p0}"
+    );
+    let expect0 = 10.0 / (4.0 * std::f32::consts::PI);
+    // Frame 24 (one second): the rig and lamp at x = 2; r^2 = 8, cos = 2/sqrt 8.
+    let (l24, p24) = centre(24);
+    assert!(
+        (p24 - glam::DVec3::new(2.0, 2.0, 0.0)).length() < 1e-6,
+        "{p24}"
+    );
+    let expect24 = 10.0 * (2.0 / 8f32.sqrt()) / 8.0 / std::f32::consts::PI;
+    // Frame 12: halfway, r^2 = 5, cos = 2/sqrt 5.
+    let (l12, _) = centre(12);
+    let expect12 = 10.0 * (2.0 / 5f32.sqrt()) / 5.0 / std::f32::consts::PI;
+    for (got, want) in [(l0, expect0), (l12, expect12), (l24, expect24)] {
+        // f32 shading of a hit a few ulps off the origin.
+        assert!(
+            (got - glam::Vec3::splat(want)).abs().max_element() < 1e-4 * want,
+            "{got} against {want}"
+        );
+    }
+}
+
+#[test]
+fn a_camera_on_an_animated_gltf_node_moves_with_it() {
+    let dir = scratch("eye-on-rig");
+    let mut scene = wavetrace::load_scene(&rig_gltf(&dir, true)).unwrap();
+    scene.settings.width = 65;
+    scene.settings.height = 65;
+    for (frame, x) in [(0, 0.0), (12, 1.0), (24, 2.0), (30, 2.0)] {
+        scene.frame = Some(frame);
+        let rs = wavetrace::systems::run_frame_systems(&mut scene).render;
+        // Render space is centred on the camera: its origin is the eye.
+        let eye = glam::DVec3::new(x, 5.0, 0.0);
+        assert!(
+            (rs.origin - eye).length() < 1e-6,
+            "frame {frame}: {}",
+            rs.origin
+        );
+        assert!((rs.camera.forward - glam::Vec3A::NEG_Y).length() < 1e-6);
+        // The lamp rides along: still 3 below the eye.
+        let wavetrace::light::Light::Point { position, .. } = rs.lights[0] else {
+            panic!("a point light")
+        };
+        assert!((position - glam::Vec3A::new(0.0, -3.0, 0.0)).length() < 1e-6);
+    }
+    // Eye and lamp move together, so the floor straight below the eye is
+    // always the point straight below the lamp: 10 / (4 pi) at every
+    // frame. An eye left behind at x = 0 would see 10 cos / r^2 / pi with
+    // r^2 = 8 at frame 24, and a lamp left behind the same.
+    let want = 10.0 / (4.0 * std::f32::consts::PI);
+    for frame in [0, 24] {
+        scene.frame = Some(frame);
+        let l = render_scene(&mut scene, &|_| {}).film.get(32, 32);
+        assert!(
+            (l - glam::Vec3::splat(want)).abs().max_element() < 1e-4 * want,
+            "frame {frame}: {l} against {want}"
+        );
+    }
 }

@@ -243,6 +243,6 @@ fn shipped_scene_renders_from_the_command_line() {
     // Top-left pixel is the sky: background (0.05, 0.12, 0.35) in sRGB.
     let sky = img.get_pixel(0, 0).0;
     let expect =
-        [0.05f32, 0.12, 0.35].map(|v| (wavetrace::image_io::srgb_encode(v) * 255.0 + 0.5) as u8);
+        [0.05f32, 0.12, 0.35].map(|v| (wavetrace::color::srgb_encode(v) * 255.0 + 0.5) as u8);
     assert_eq!(sky, expect);
 }

@@ -7,6 +7,7 @@ mod common;
 use glam::{DVec3, Vec3};
 use wavetrace::render::reference::render_recursive;
 use wavetrace::render::render_frame;
+use wavetrace::systems::FrameSystems;
 use wavetrace::{parse_scene, render_scene};
 
 /// f64 ray/sphere test: nearest positive t.
@@ -150,18 +151,12 @@ const BASE: &str = r#"Scene(
     ],
 )"#;
 
-fn stats_for(
-    materials: &str,
-    lights: &str,
-) -> (
-    wavetrace::RenderStats,
-    wavetrace::render::scene::RenderScene,
-) {
+fn stats_for(materials: &str, lights: &str) -> (wavetrace::RenderStats, FrameSystems) {
     let text = BASE.replace("M", materials).replace("L", lights);
     let mut scene = parse_scene(&text, std::path::Path::new("inline.ron")).unwrap();
-    let rs = common::extract(&mut scene);
-    let (_, stats) = render_frame(&rs, &scene.settings, &|_| {});
-    (stats, rs)
+    let systems = wavetrace::systems::run_frame_systems(&mut scene);
+    let (_, stats) = render_frame(&systems.render, &scene.settings, &|_| {});
+    (stats, systems)
 }
 
 /// Camera rays of the test scene that hit something.
@@ -186,22 +181,23 @@ fn camera_hits(rs: &wavetrace::render::scene::RenderScene) -> u64 {
 #[test]
 fn plan_skips_waves_the_scene_does_not_need() {
     // Pure Lambert, no lights: no shadow, reflection or refraction rays.
-    let (s, rs) = stats_for(r#""a": (albedo: (0.5, 0.5, 0.5))"#, "");
-    assert!(!rs.plan.shadow_wave && !rs.plan.reflection_wave && !rs.plan.refraction_wave);
+    let (s, fs) = stats_for(r#""a": (albedo: (0.5, 0.5, 0.5))"#, "");
+    assert!(!fs.plan.shadow_wave && !fs.plan.reflection_wave && !fs.plan.refraction_wave);
+    assert!(!fs.render.shadows);
     assert_eq!(s.camera_rays, 48 * 36);
     assert_eq!(s.shadow_rays + s.reflection_rays + s.refraction_rays, 0);
 
     // A zero-power light is dropped by the plan: still no shadow rays.
-    let (s, rs) = stats_for(
+    let (s, fs) = stats_for(
         r#""a": (albedo: (0.5, 0.5, 0.5))"#,
         "Point(position: (0.0, 3.0, 0.0), intensity: (0.0, 0.0, 0.0))",
     );
-    assert_eq!((rs.lights.len(), rs.plan.dark_lights), (0, 1));
+    assert_eq!((fs.render.lights.len(), fs.plan.dark_lights), (0, 1));
     assert_eq!(s.shadow_rays, 0);
 
     // A light below the floor lights only the ball's underside: every floor
     // hit skips it as "behind", and each ball hit facing it is traced.
-    let (s, rs) = stats_for(
+    let (s, fs) = stats_for(
         r#""a": (albedo: (0.5, 0.5, 0.5))"#,
         "Directional(direction: (0.0, 1.0, 0.0), irradiance: (1.0, 1.0, 1.0))",
     );
@@ -210,14 +206,17 @@ fn plan_skips_waves_the_scene_does_not_need() {
         s.shadow_rays, s.shadow_occluded,
         "the floor blocks all of them"
     );
-    assert_eq!(s.shadow_rays + s.shadow_skipped_behind, camera_hits(&rs));
+    assert_eq!(
+        s.shadow_rays + s.shadow_skipped_behind,
+        camera_hits(&fs.render)
+    );
 
     // A mirror-only scene: reflections but no refraction, no shadow rays.
-    let (s, rs) = stats_for(
+    let (s, fs) = stats_for(
         r#""a": (diffuse: 0.0, reflect: (0.5, 0.5, 0.5))"#,
         "Point(position: (0.0, 3.0, 0.0), intensity: (1.0, 1.0, 1.0))",
     );
-    assert!(rs.plan.reflection_wave && !rs.plan.refraction_wave && !rs.plan.shadow_wave);
+    assert!(fs.plan.reflection_wave && !fs.plan.refraction_wave && !fs.plan.shadow_wave);
     assert!(s.reflection_rays > 0);
     assert_eq!(s.refraction_rays + s.shadow_rays, 0);
 }
@@ -282,7 +281,7 @@ fn mirrored_meshes_keep_outward_normals() {
     // A unit cube with counter-clockwise outward faces, under a plain and a
     // mirroring (negative determinant) scale: rays from outside always meet
     // the outward side, so glass would refract inward.
-    use wavetrace::render::shade::surface;
+    use wavetrace::render::surface::surface;
     use wavetrace::render::trace::intersect;
     let cube = r#"Mesh(
         positions: [(-0.5, -0.5, -0.5), (0.5, -0.5, -0.5), (0.5, 0.5, -0.5), (-0.5, 0.5, -0.5),

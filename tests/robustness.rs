@@ -9,12 +9,15 @@ use glam::{DQuat, DVec3, Vec3, Vec3A};
 use wavetrace::geom::intersect;
 use wavetrace::geom::offset::offset_ray_origin;
 use wavetrace::geom::optics::{fresnel_dielectric, reflect, refract};
+use wavetrace::light::Light;
+use wavetrace::material::Material;
 use wavetrace::render::render_frame;
 use wavetrace::render::scene::RenderScene;
-use wavetrace::render::shade::{shade, surface};
+use wavetrace::render::shade::shade;
 use wavetrace::render::stats::RenderStats;
+use wavetrace::render::surface::surface;
 use wavetrace::render::trace::{intersect, occluded};
-use wavetrace::scene::components::{Light, Material, MeshGeometry, Shape, Transform};
+use wavetrace::scene::components::{MeshGeometry, Shape, Transform};
 
 const SCALES: [f64; 6] = [1e-4, 1e-2, 1.0, 1e2, 1e4, 1e6];
 const FAR: DVec3 = DVec3::new(148376.0, 1234.0, -223423.0);
@@ -544,7 +547,7 @@ fn bad_rays_and_degenerate_triangles_report_nothing() {
 /// The classic scene moved 0, 1e3, 1e5 and 1e6 from the origin.
 #[test]
 fn far_from_the_origin_renders_like_at_the_origin() {
-    use wavetrace::scene::components::{Camera, Light};
+    use wavetrace::scene::components::Camera;
     let render_at = |offset: f64| {
         let mut scene = common::scene("whitted.ron");
         scene.settings.width = 160;

@@ -20,6 +20,22 @@ pub struct Metrics {
     pub tolerance: f64,
 }
 
+impl std::fmt::Display for Metrics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "rmse          {:.6e}", self.rmse)?;
+        writeln!(f, "psnr          {:.3} dB (peak 1)", self.psnr)?;
+        writeln!(f, "mean abs      {:.6e}", self.mean_abs)?;
+        writeln!(f, "max abs       {:.6e}", self.max_abs)?;
+        writeln!(f, "relative mse  {:.6e}", self.rel_mse)?;
+        write!(
+            f,
+            "over {:.3e}   {:.4}% of pixels",
+            self.tolerance,
+            self.over_tolerance * 100.0
+        )
+    }
+}
+
 /// The per-pixel error the diff image and `over_tolerance` use: the largest
 /// absolute channel difference.
 #[inline]
@@ -153,7 +169,7 @@ pub fn diff_image(a: &Film, b: &Film, scale: Option<f32>) -> Film {
     let mut out = Film::new(a.width, a.height + legend);
     // The film is written through the sRGB curve: store linear values that
     // encode to the map's colours.
-    let to_linear = |c: Vec3| Vec3::from(c.to_array().map(super::srgb_decode));
+    let to_linear = |c: Vec3| Vec3::from(c.to_array().map(crate::color::srgb_decode));
     for y in 0..a.height {
         for x in 0..a.width {
             let e = errors[(y * a.width + x) as usize];

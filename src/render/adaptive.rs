@@ -14,10 +14,10 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
-use super::scene::RenderScene;
 use super::stats::RenderStats;
-use super::waves::{Tile, Workspace, trace_samples};
-use crate::settings::{Adaptive, RenderSettings};
+use super::tiles::Tile;
+use super::waves::{Context, Workspace, trace_samples};
+use crate::settings::Adaptive;
 
 /// Per-worker buffers, reused tile after tile.
 #[derive(Default)]
@@ -40,14 +40,11 @@ struct Square {
 }
 
 /// Renders `tile` adaptively into `out` (row-major).
-#[allow(clippy::too_many_arguments)]
 pub fn render_tile_adaptive(
-    scene: &RenderScene,
-    settings: &RenderSettings,
+    ctx: Context,
     adaptive: Adaptive,
     tile: Tile,
-    ws: &mut Workspace,
-    aws: &mut AdaptiveWorkspace,
+    (ws, aws): (&mut Workspace, &mut AdaptiveWorkspace),
     out: &mut [Vec3],
     stats: &mut RenderStats,
 ) {
@@ -92,7 +89,7 @@ pub fn render_tile_adaptive(
                 slot as u32,
             )
         });
-        trace_samples(scene, settings, samples, 1.0, ws, &mut aws.values, stats);
+        trace_samples(ctx, samples, 1.0, ws, &mut aws.values, stats);
         for (&k, &v) in aws.pending.iter().zip(&aws.values) {
             let v = if v.is_finite() {
                 v

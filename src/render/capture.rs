@@ -6,7 +6,8 @@ use glam::Vec3;
 use super::rays::{RayBatch, RayKind, ShadowBatch, Wave};
 use super::scene::RenderScene;
 use super::stats::RenderStats;
-use super::waves::{WaveObserver, Workspace, render_tile_observed};
+use super::tiles::{rays_per_tile, tiles};
+use super::waves::{Context, WaveObserver, Workspace, render_tile};
 use crate::settings::RenderSettings;
 
 /// The rays of one frame, by kind.
@@ -44,21 +45,12 @@ impl WaveObserver for CapturedRays {
 /// Renders the frame tile by tile on this thread, recording every ray.
 pub fn capture_rays(scene: &RenderScene, settings: &RenderSettings) -> CapturedRays {
     let mut captured = CapturedRays::default();
-    let side = super::tile_side(settings) as usize;
-    let k = settings.grid_size() as usize;
-    let mut ws = Workspace::new(side * side * k * k);
+    let mut ws = Workspace::new(rays_per_tile(settings));
     let mut stats = RenderStats::default();
-    for tile in super::tiles(settings) {
+    let ctx = Context { scene, settings };
+    for tile in tiles(settings) {
         let mut block = vec![Vec3::ZERO; (tile.width * tile.height) as usize];
-        render_tile_observed(
-            scene,
-            settings,
-            tile,
-            &mut ws,
-            &mut block,
-            &mut stats,
-            Some(&mut captured),
-        );
+        render_tile(ctx, tile, &mut ws, &mut block, &mut stats, &mut captured);
     }
     captured
 }

@@ -1,5 +1,19 @@
-//! Rendering a frame from a `RenderScene`: tiles on rayon workers, each run
-//! through the breadth-first wave loop in its own buffers.
+//! Rendering a frame from a [`RenderScene`]: tiles ([`tiles`]) on rayon
+//! workers, each run through the breadth-first wave loop ([`waves`]) in its
+//! own buffers, into a [`Film`].
+//!
+//! Render reads the render data ([`scene`]) and the shared leaves
+//! (`crate::geom`, `crate::material`, `crate::light`, `crate::settings`)
+//! only: never the scene description or the ECS world.
+//!
+//! - [`rays`]: structure-of-arrays batches; [`camera`]: camera rays
+//! - [`trace`]: closest-hit and any-hit queries through the BVHs
+//! - [`surface`]: hit reconstruction; [`shade`]: Whitted's local terms and
+//!   the secondary rays a hit spawns
+//! - [`waves`]: the wave loop; [`adaptive`]: Whitted's adaptive
+//!   anti-aliasing on top of it; [`reference`]: the recursive integrator
+//!   that checks it; [`capture`]: frozen ray sets for benchmarks
+//! - [`film`], [`stats`]: what a frame produces
 
 pub mod adaptive;
 pub mod camera;
@@ -10,7 +24,8 @@ pub mod reference;
 pub mod scene;
 pub mod shade;
 pub mod stats;
-pub mod texture;
+pub mod surface;
+pub mod tiles;
 pub mod trace;
 pub mod waves;
 
@@ -22,33 +37,8 @@ use adaptive::{AdaptiveWorkspace, render_tile_adaptive};
 use film::Film;
 use scene::RenderScene;
 use stats::RenderStats;
-use waves::{Tile, Workspace, render_tile, tile_size};
-
-/// Tile side in pixels: about a thousand camera rays per tile on the grid;
-/// adaptive tiles are 16 pixels square.
-pub fn tile_side(settings: &RenderSettings) -> u32 {
-    match settings.adaptive {
-        None => tile_size(settings.grid_size()),
-        Some(_) => 16,
-    }
-}
-
-/// The tiles covering the image, row-major.
-pub fn tiles(settings: &RenderSettings) -> Vec<Tile> {
-    let side = tile_side(settings);
-    let mut out = Vec::new();
-    for y0 in (0..settings.height).step_by(side as usize) {
-        for x0 in (0..settings.width).step_by(side as usize) {
-            out.push(Tile {
-                x0,
-                y0,
-                width: side.min(settings.width - x0),
-                height: side.min(settings.height - y0),
-            });
-        }
-    }
-    out
-}
+use tiles::{Tile, rays_per_tile, tiles};
+use waves::{Context, NoObserver, Workspace, render_tile};
 
 /// Renders a frame on the current rayon pool. `progress` is called once per
 /// finished tile with the number of tiles done so far in that call (1).
@@ -57,22 +47,20 @@ pub fn render_frame(
     settings: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Film, RenderStats) {
-    let tiles = tiles(settings);
-    let side = tile_side(settings) as usize;
-    let k = settings.grid_size() as usize;
-    let rays_per_tile = side * side * k * k;
-    let blocks: Vec<(Tile, Vec<Vec3>, RenderStats)> = tiles
+    let ctx = Context { scene, settings };
+    let rays = rays_per_tile(settings);
+    let blocks: Vec<(Tile, Vec<Vec3>, RenderStats)> = tiles(settings)
         .par_iter()
         .map_init(
-            || (Workspace::new(rays_per_tile), AdaptiveWorkspace::default()),
+            || (Workspace::new(rays), AdaptiveWorkspace::default()),
             |(ws, aws), &tile| {
                 let mut block = vec![Vec3::ZERO; (tile.width * tile.height) as usize];
                 let mut stats = RenderStats::default();
                 match settings.adaptive {
-                    None => render_tile(scene, settings, tile, ws, &mut block, &mut stats),
-                    Some(a) => render_tile_adaptive(
-                        scene, settings, a, tile, ws, aws, &mut block, &mut stats,
-                    ),
+                    None => render_tile(ctx, tile, ws, &mut block, &mut stats, &mut NoObserver),
+                    Some(a) => {
+                        render_tile_adaptive(ctx, a, tile, (ws, aws), &mut block, &mut stats)
+                    }
                 }
                 progress(1);
                 (tile, block, stats)

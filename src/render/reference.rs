@@ -8,16 +8,17 @@ use rayon::prelude::*;
 use super::camera;
 use super::film::Film;
 use super::scene::RenderScene;
-use super::shade::{ShadowQuery, shade, surface};
+use super::shade::{ShadowQuery, SpawnRules, shade};
 use super::stats::RenderStats;
+use super::surface::surface;
 use super::trace::{intersect, occluded};
 use crate::settings::RenderSettings;
 
 /// Radiance along `o + t d` for a ray of `depth` whose path weight is
-/// `weight` (used only for the same culling rule as the wave loop).
+/// `weight` (used only for `rules`, the wave loop's culling rule).
 pub fn radiance(
     scene: &RenderScene,
-    settings: &RenderSettings,
+    rules: &SpawnRules,
     o: Vec3A,
     d: Vec3A,
     depth: u32,
@@ -42,21 +43,15 @@ pub fn radiance(
     }
     for (ray, refracted) in [(shaded.reflected, false), (shaded.refracted, true)] {
         let Some(ray) = ray else { continue };
-        let w = weight * ray.weight;
-        if depth + 1 > settings.max_depth {
-            stats.culled_depth += 1;
+        let Some(w) = rules.admit(&ray, depth, weight, stats) else {
             continue;
-        }
-        if w.max_element() < settings.cull_threshold() {
-            stats.culled_weight += 1;
-            continue;
-        }
+        };
         if refracted {
             stats.refraction_rays += 1;
         } else {
             stats.reflection_rays += 1;
         }
-        l += ray.weight * radiance(scene, settings, ray.origin, ray.dir, depth + 1, w, stats);
+        l += ray.weight * radiance(scene, rules, ray.origin, ray.dir, depth + 1, w, stats);
     }
     l
 }
@@ -70,6 +65,7 @@ pub fn render_recursive(
 ) -> (Film, RenderStats) {
     let k = settings.grid_size();
     let n = (k * k) as f32;
+    let rules = SpawnRules::for_sample(settings, 1.0 / n);
     let inv_w = 1.0 / settings.width as f32;
     let inv_h = 1.0 / settings.height as f32;
     let rows: Vec<(Vec<Vec3>, RenderStats)> = (0..settings.height)
@@ -85,7 +81,7 @@ pub fn render_recursive(
                             let d = camera::direction(&scene.camera, fx, fy, inv_w, inv_h);
                             stats.camera_rays += 1;
                             let w = Vec3::splat(1.0 / n);
-                            sum += radiance(scene, settings, Vec3A::ZERO, d, 0, w, &mut stats) / n;
+                            sum += radiance(scene, &rules, Vec3A::ZERO, d, 0, w, &mut stats) / n;
                         }
                     }
                     if sum.is_finite() {

@@ -1,7 +1,9 @@
 //! `RenderScene`: the flat, read-only frame data every hot loop reads.
 //!
 //! Positions are relative to `origin` (the camera, a floating origin) and in
-//! f32; the ECS world is never touched while rays are in flight.
+//! f32; the ECS world is never touched while rays are in flight. This is
+//! the whole interface between the systems, which fill it in, and the
+//! renderer, which only reads it.
 
 use std::sync::Arc;
 
@@ -9,8 +11,8 @@ use glam::{Affine3A, DVec3, Mat3A, Vec2, Vec3, Vec3A};
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 
-use crate::scene::components::Material;
-use crate::systems::plan::FramePlan;
+pub use crate::light::RenderLight;
+use crate::material::Material;
 
 /// A mesh's bottom-level acceleration structure, built once per mesh and
 /// shared by every instance of it.
@@ -58,29 +60,6 @@ pub struct Instance {
     pub material_count: u32,
 }
 
-/// A light in render space. Zero-power lights never get here (the plan
-/// drops them).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum RenderLight {
-    /// `to_light` is the unit direction towards the light.
-    Directional {
-        to_light: Vec3A,
-        irradiance: Vec3,
-    },
-    Point {
-        position: Vec3A,
-        intensity: Vec3,
-    },
-    Spot {
-        position: Vec3A,
-        /// Unit direction the spot points along.
-        direction: Vec3A,
-        intensity: Vec3,
-        cos_inner: f32,
-        cos_outer: f32,
-    },
-}
-
 /// Camera basis for CONVENTIONS' ray formula, scaled by the field of view:
 /// `d = normalize(forward + (2s - 1) right + (1 - 2t) up)`.
 #[derive(Clone, Copy, Debug)]
@@ -105,8 +84,11 @@ pub struct RenderScene {
     pub materials: Vec<Material>,
     /// Per instance slot: an index into `materials`.
     pub material_slots: Vec<u32>,
+    /// Lights with power, in render space (the plan drops the others).
     pub lights: Vec<RenderLight>,
     pub background: Vec3,
     pub ambient_light: Vec3,
-    pub plan: FramePlan,
+    /// Whether the plan has a shadow wave: some lit surface and some light
+    /// with power. Without it, shading asks for no light at all.
+    pub shadows: bool,
 }

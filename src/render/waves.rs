@@ -14,19 +14,12 @@ use glam::{Vec3, Vec3A};
 use super::camera;
 use super::rays::{HitBatch, RayKind, ShadowBatch, Wave};
 use super::scene::RenderScene;
-use super::shade::{Secondary, shade, surface};
+use super::shade::{SpawnRules, shade};
 use super::stats::RenderStats;
-use super::trace::{Hit, intersect, occluded};
+use super::surface::surface;
+use super::tiles::Tile;
+use super::trace::{Hit, NO_HIT, intersect, occluded};
 use crate::settings::RenderSettings;
-
-/// A rectangle of pixels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Tile {
-    pub x0: u32,
-    pub y0: u32,
-    pub width: u32,
-    pub height: u32,
-}
 
 /// One worker's buffers, reused tile after tile.
 pub struct Workspace {
@@ -47,11 +40,6 @@ impl Workspace {
     }
 }
 
-/// Tile side for `k x k` samples per pixel: about a thousand camera rays.
-pub fn tile_size(k: u32) -> u32 {
-    (32 / k).max(4)
-}
-
 /// Sees each wave before it is traced and each batch of shadow rays, for
 /// tools that record rays (benchmarks' frozen ray sets). Called once per
 /// wave, never per ray.
@@ -60,32 +48,36 @@ pub trait WaveObserver {
     fn shadows(&mut self, shadows: &ShadowBatch);
 }
 
-/// Renders `tile` on the regular k x k sub-pixel grid into `out`
-/// (row-major, `tile.width * tile.height`).
-pub fn render_tile(
-    scene: &RenderScene,
-    settings: &RenderSettings,
-    tile: Tile,
-    ws: &mut Workspace,
-    out: &mut [Vec3],
-    stats: &mut RenderStats,
-) {
-    render_tile_observed(scene, settings, tile, ws, out, stats, None);
+/// The observer of an ordinary render: sees nothing, costs nothing.
+pub struct NoObserver;
+
+impl WaveObserver for NoObserver {
+    #[inline(always)]
+    fn wave(&mut self, _: &Wave) {}
+    #[inline(always)]
+    fn shadows(&mut self, _: &ShadowBatch) {}
 }
 
-/// [`render_tile`], showing every wave to `observer`.
-#[allow(clippy::too_many_arguments)]
-pub fn render_tile_observed(
-    scene: &RenderScene,
-    settings: &RenderSettings,
+/// What the wave loop reads: the frame's render data and settings.
+#[derive(Clone, Copy)]
+pub struct Context<'a> {
+    pub scene: &'a RenderScene,
+    pub settings: &'a RenderSettings,
+}
+
+/// Renders `tile` on the regular k x k sub-pixel grid into `out`
+/// (row-major, `tile.width * tile.height`), showing every wave to
+/// `observer`.
+pub fn render_tile(
+    ctx: Context,
     tile: Tile,
     ws: &mut Workspace,
     out: &mut [Vec3],
     stats: &mut RenderStats,
-    observer: Option<&mut dyn WaveObserver>,
+    observer: &mut impl WaveObserver,
 ) {
     out.fill(Vec3::ZERO);
-    let k = settings.grid_size();
+    let k = ctx.settings.grid_size();
     let samples = (0..tile.height).flat_map(move |y| {
         (0..tile.width).flat_map(move |x| {
             (0..k * k).map(move |ab| {
@@ -95,7 +87,8 @@ pub fn render_tile_observed(
         })
     });
     let weight = 1.0 / (k * k) as f32;
-    trace_samples_observed(scene, settings, samples, weight, ws, out, stats, observer);
+    let mut stages = Stages::new(ctx, weight, out, stats);
+    stages.trace_samples(samples, weight, ws, observer);
     for p in out.iter_mut() {
         if !p.is_finite() {
             stats.non_finite_pixels += 1;
@@ -109,196 +102,140 @@ pub fn render_tile_observed(
 /// `weight * radiance` to `out[slot]`. Rays are culled below
 /// `min_weight * weight`, so `min_weight` is relative to one sample.
 pub fn trace_samples(
-    scene: &RenderScene,
-    settings: &RenderSettings,
+    ctx: Context,
     samples: impl IntoIterator<Item = (f32, f32, u32)>,
     weight: f32,
     ws: &mut Workspace,
     out: &mut [Vec3],
     stats: &mut RenderStats,
 ) {
-    trace_samples_observed(scene, settings, samples, weight, ws, out, stats, None);
+    Stages::new(ctx, weight, out, stats).trace_samples(samples, weight, ws, &mut NoObserver);
 }
 
-#[allow(clippy::too_many_arguments)]
-fn trace_samples_observed(
-    scene: &RenderScene,
-    settings: &RenderSettings,
-    samples: impl IntoIterator<Item = (f32, f32, u32)>,
-    weight: f32,
-    ws: &mut Workspace,
-    out: &mut [Vec3],
-    stats: &mut RenderStats,
-    mut observer: Option<&mut dyn WaveObserver>,
-) {
-    let inv_w = 1.0 / settings.width as f32;
-    let inv_h = 1.0 / settings.height as f32;
-    let sample_weight = Vec3::splat(weight);
-    let cull = settings.min_weight * weight;
-
-    ws.current.clear();
-    for (fx, fy, slot) in samples {
-        let d = camera::direction(&scene.camera, fx, fy, inv_w, inv_h);
-        ws.current.rays.push(Vec3A::ZERO, d, f32::INFINITY);
-        ws.current
-            .paths
-            .push(slot, sample_weight, 0, RayKind::Camera);
-    }
-
-    while !ws.current.is_empty() {
-        stats.waves += 1;
-        let Workspace {
-            current,
-            next,
-            hits,
-            shadows,
-        } = ws;
-        if let Some(o) = observer.as_deref_mut() {
-            o.wave(current);
-        }
-        intersect_stage(scene, current, hits, stats);
-        shade_stage(
-            scene, settings, cull, current, hits, next, shadows, out, stats,
-        );
-        if let Some(o) = observer.as_deref_mut() {
-            o.shadows(shadows);
-        }
-        shadow_stage(scene, shadows, out, stats);
-        std::mem::swap(&mut ws.current, &mut ws.next);
-        ws.next.clear();
-    }
-}
-
-fn intersect_stage(scene: &RenderScene, wave: &Wave, hits: &mut HitBatch, stats: &mut RenderStats) {
-    hits.clear();
-    let rays = &wave.rays;
-    for i in 0..wave.len() {
-        match wave.paths.kind[i] {
-            RayKind::Camera => stats.camera_rays += 1,
-            RayKind::Reflection => stats.reflection_rays += 1,
-            RayKind::Refraction => stats.refraction_rays += 1,
-        }
-        let h = intersect(scene, rays.origin(i), rays.direction(i), rays.t_max[i]);
-        hits.t.push(h.t);
-        hits.instance.push(h.instance);
-        hits.prim.push(h.prim);
-        hits.u.push(h.u);
-        hits.v.push(h.v);
-    }
-}
-
-/// What rules a secondary ray out.
-#[derive(Clone, Copy)]
-struct SpawnRules {
-    max_depth: u32,
-    /// Path weight below which a ray is culled.
-    cull: f32,
-}
-
-/// Queues a secondary ray unless depth or weight rules it out.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn spawn(
-    next: &mut Wave,
+/// The stages of one run of the loop, and where they add their results.
+struct Stages<'a> {
+    scene: &'a RenderScene,
+    settings: &'a RenderSettings,
     rules: SpawnRules,
-    ray: Option<Secondary>,
-    kind: RayKind,
-    pixel: u32,
-    parent_weight: Vec3,
-    depth: u8,
-    stats: &mut RenderStats,
-) {
-    let Some(ray) = ray else { return };
-    if depth as u32 + 1 > rules.max_depth {
-        stats.culled_depth += 1;
-        return;
-    }
-    let weight = parent_weight * ray.weight;
-    if weight.max_element() < rules.cull {
-        stats.culled_weight += 1;
-        return;
-    }
-    next.rays.push(ray.origin, ray.dir, f32::INFINITY);
-    next.paths.push(pixel, weight, depth + 1, kind);
+    out: &'a mut [Vec3],
+    stats: &'a mut RenderStats,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn shade_stage(
-    scene: &RenderScene,
-    settings: &RenderSettings,
-    cull: f32,
-    wave: &Wave,
-    hits: &HitBatch,
-    next: &mut Wave,
-    shadows: &mut ShadowBatch,
-    out: &mut [Vec3],
-    stats: &mut RenderStats,
-) {
-    shadows.clear();
-    let rules = SpawnRules {
-        max_depth: settings.max_depth,
-        cull,
-    };
-    for i in 0..wave.len() {
-        let pixel = wave.paths.pixel[i];
-        let weight = wave.paths.weight(i);
-        if hits.instance[i] == super::trace::NO_HIT {
-            out[pixel as usize] += weight * scene.background;
-            continue;
+impl<'a> Stages<'a> {
+    fn new(ctx: Context<'a>, weight: f32, out: &'a mut [Vec3], stats: &'a mut RenderStats) -> Self {
+        Self {
+            scene: ctx.scene,
+            settings: ctx.settings,
+            rules: SpawnRules::for_sample(ctx.settings, weight),
+            out,
+            stats,
         }
-        let hit = Hit {
-            t: hits.t[i],
-            instance: hits.instance[i],
-            prim: hits.prim[i],
-            u: hits.u[i],
-            v: hits.v[i],
-        };
-        let o = wave.rays.origin(i);
-        let d = wave.rays.direction(i);
-        let s = surface(scene, o, d, &hit);
-        let shaded = shade(scene, d, &s, stats, |q| {
-            shadows.rays.push(q.origin, q.dir, q.t_max);
-            shadows.contribution.push(weight * q.contribution);
-            shadows.pixel.push(pixel);
-        });
-        out[pixel as usize] += weight * shaded.local;
-        let depth = wave.paths.depth[i];
-        spawn(
-            next,
-            rules,
-            shaded.reflected,
-            RayKind::Reflection,
-            pixel,
-            weight,
-            depth,
-            stats,
-        );
-        spawn(
-            next,
-            rules,
-            shaded.refracted,
-            RayKind::Refraction,
-            pixel,
-            weight,
-            depth,
-            stats,
-        );
     }
-}
 
-fn shadow_stage(
-    scene: &RenderScene,
-    shadows: &ShadowBatch,
-    out: &mut [Vec3],
-    stats: &mut RenderStats,
-) {
-    let rays = &shadows.rays;
-    stats.shadow_rays += rays.len() as u64;
-    for j in 0..rays.len() {
-        if occluded(scene, rays.origin(j), rays.direction(j), rays.t_max[j]) {
-            stats.shadow_occluded += 1;
-        } else {
-            out[shadows.pixel[j] as usize] += shadows.contribution[j];
+    fn trace_samples(
+        &mut self,
+        samples: impl IntoIterator<Item = (f32, f32, u32)>,
+        weight: f32,
+        ws: &mut Workspace,
+        observer: &mut impl WaveObserver,
+    ) {
+        let inv_w = 1.0 / self.settings.width as f32;
+        let inv_h = 1.0 / self.settings.height as f32;
+        let sample_weight = Vec3::splat(weight);
+        ws.current.clear();
+        for (fx, fy, slot) in samples {
+            let d = camera::direction(&self.scene.camera, fx, fy, inv_w, inv_h);
+            ws.current.rays.push(Vec3A::ZERO, d, f32::INFINITY);
+            ws.current
+                .paths
+                .push(slot, sample_weight, 0, RayKind::Camera);
+        }
+        while !ws.current.is_empty() {
+            self.stats.waves += 1;
+            let Workspace {
+                current,
+                next,
+                hits,
+                shadows,
+            } = ws;
+            observer.wave(current);
+            self.intersect(current, hits);
+            self.shade(current, hits, next, shadows);
+            observer.shadows(shadows);
+            self.shadow(shadows);
+            std::mem::swap(&mut ws.current, &mut ws.next);
+            ws.next.clear();
+        }
+    }
+
+    fn intersect(&mut self, wave: &Wave, hits: &mut HitBatch) {
+        hits.clear();
+        let rays = &wave.rays;
+        for i in 0..wave.len() {
+            match wave.paths.kind[i] {
+                RayKind::Camera => self.stats.camera_rays += 1,
+                RayKind::Reflection => self.stats.reflection_rays += 1,
+                RayKind::Refraction => self.stats.refraction_rays += 1,
+            }
+            let h = intersect(self.scene, rays.origin(i), rays.direction(i), rays.t_max[i]);
+            hits.t.push(h.t);
+            hits.instance.push(h.instance);
+            hits.prim.push(h.prim);
+            hits.u.push(h.u);
+            hits.v.push(h.v);
+        }
+    }
+
+    /// Shades every hit of `wave`: local terms to the pixels, shadow
+    /// queries to `shadows`, admitted secondary rays to `next`.
+    fn shade(&mut self, wave: &Wave, hits: &HitBatch, next: &mut Wave, shadows: &mut ShadowBatch) {
+        shadows.clear();
+        let scene = self.scene;
+        for i in 0..wave.len() {
+            let pixel = wave.paths.pixel[i];
+            let weight = wave.paths.weight(i);
+            if hits.instance[i] == NO_HIT {
+                self.out[pixel as usize] += weight * scene.background;
+                continue;
+            }
+            let hit = Hit {
+                t: hits.t[i],
+                instance: hits.instance[i],
+                prim: hits.prim[i],
+                u: hits.u[i],
+                v: hits.v[i],
+            };
+            let d = wave.rays.direction(i);
+            let s = surface(scene, wave.rays.origin(i), d, &hit);
+            let shaded = shade(scene, d, &s, self.stats, |q| {
+                shadows.rays.push(q.origin, q.dir, q.t_max);
+                shadows.contribution.push(weight * q.contribution);
+                shadows.pixel.push(pixel);
+            });
+            self.out[pixel as usize] += weight * shaded.local;
+            let depth = wave.paths.depth[i];
+            for (ray, kind) in [
+                (shaded.reflected, RayKind::Reflection),
+                (shaded.refracted, RayKind::Refraction),
+            ] {
+                let Some(ray) = ray else { continue };
+                if let Some(w) = self.rules.admit(&ray, depth as u32, weight, self.stats) {
+                    next.rays.push(ray.origin, ray.dir, f32::INFINITY);
+                    next.paths.push(pixel, w, depth + 1, kind);
+                }
+            }
+        }
+    }
+
+    fn shadow(&mut self, shadows: &ShadowBatch) {
+        let rays = &shadows.rays;
+        self.stats.shadow_rays += rays.len() as u64;
+        for j in 0..rays.len() {
+            if occluded(self.scene, rays.origin(j), rays.direction(j), rays.t_max[j]) {
+                self.stats.shadow_occluded += 1;
+            } else {
+                self.out[shadows.pixel[j] as usize] += shadows.contribution[j];
+            }
         }
     }
 }

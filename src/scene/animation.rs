@@ -79,9 +79,23 @@ pub struct Animation {
     pub tracks: Vec<Track>,
 }
 
+/// Frames per second of glTF animations: glTF keys are in seconds and name
+/// no frame rate, so they are sampled at the common default of 24.
+pub const GLTF_FPS: f64 = 24.0;
+
 impl Animation {
     pub fn time_of(&self, frame: u32) -> f64 {
         frame as f64 / self.fps
+    }
+
+    /// A glTF clip of `duration` seconds as an animation: [`GLTF_FPS`],
+    /// frames 0 to the one at or after its last key, inclusive.
+    pub fn gltf_clip(tracks: Vec<Track>, duration: f64) -> Self {
+        Self {
+            fps: GLTF_FPS,
+            frames: (0, (duration * GLTF_FPS).ceil() as u32 + 1),
+            tracks,
+        }
     }
 }
 

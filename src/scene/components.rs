@@ -4,8 +4,9 @@
 
 use glam::{DAffine3, DQuat, DVec3, Vec2, Vec3};
 
-use crate::render::texture::TextureRef;
 use hecs::Entity;
+
+use crate::light::Light;
 
 /// A user-visible name, for messages and statistics.
 #[derive(Clone, Debug)]
@@ -82,147 +83,47 @@ pub struct MaterialSlots(pub Vec<Entity>);
 #[derive(Clone, Copy, Debug)]
 pub struct MaterialRef(pub Entity);
 
-/// Surface colour.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Albedo {
-    Solid(Vec3),
-    /// `a` where `floor(x / size) + floor(z / size)` is even (world x, z),
-    /// else `b`.
-    Checker {
-        size: f64,
-        a: Vec3,
-        b: Vec3,
-    },
-}
-
-/// Whitted material weights (CONVENTIONS.md, "The Whitted model").
-#[derive(Clone, Debug)]
-pub struct Material {
-    pub albedo: Albedo,
-    /// Multiplies `albedo` (a glTF baseColorTexture).
-    pub albedo_texture: Option<TextureRef>,
-    /// Multiplies `emission` (a glTF emissiveTexture).
-    pub emission_texture: Option<TextureRef>,
-    /// ka: weight of `albedo * ambient_light`.
-    pub ambient: f32,
-    /// kd: weight of Lambert direct lighting.
-    pub diffuse: f32,
-    /// Weight of the Blinn-Phong highlight from each light.
-    pub specular: f32,
-    pub shininess: f32,
-    /// kr (with `fresnel`: a tint on F).
-    pub reflect: Vec3,
-    /// kt (with `fresnel`: a tint on 1 - F).
-    pub transmit: Vec3,
-    pub ior: f32,
-    pub fresnel: bool,
-    pub emission: Vec3,
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Self {
-            albedo: Albedo::Solid(Vec3::splat(0.8)),
-            albedo_texture: None,
-            emission_texture: None,
-            ambient: 1.0,
-            diffuse: 1.0,
-            specular: 0.0,
-            shininess: 32.0,
-            reflect: Vec3::ZERO,
-            transmit: Vec3::ZERO,
-            ior: 1.5,
-            fresnel: false,
-            emission: Vec3::ZERO,
-        }
-    }
-}
-
-impl Material {
-    pub fn emits(&self) -> bool {
-        self.emission != Vec3::ZERO
-    }
-    pub fn reflects(&self) -> bool {
-        self.reflect != Vec3::ZERO
-    }
-    pub fn transmits(&self) -> bool {
-        self.transmit != Vec3::ZERO
-    }
-    /// Whether lights shade this surface at all (Lambert or highlight).
-    pub fn is_lit(&self) -> bool {
-        self.diffuse > 0.0 || self.specular > 0.0
-    }
-}
-
-/// A light, in world space.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Light {
-    /// `direction` is the unit direction the light travels.
-    Directional {
-        direction: DVec3,
-        irradiance: Vec3,
-    },
-    Point {
-        position: DVec3,
-        intensity: Vec3,
-    },
-    /// KHR_lights_punctual falloff between the two cone cosines.
-    Spot {
-        position: DVec3,
-        direction: DVec3,
-        intensity: Vec3,
-        cos_inner: f32,
-        cos_outer: f32,
-    },
-}
-
-impl Light {
-    /// The light moved by `m`: positions transformed, directions turned
-    /// (and renormalised).
-    pub fn transformed(&self, m: &DAffine3) -> Light {
-        let turn = |d: DVec3| m.transform_vector3(d).try_normalize().unwrap_or(d);
-        match *self {
-            Light::Directional {
-                direction,
-                irradiance,
-            } => Light::Directional {
-                direction: turn(direction),
-                irradiance,
-            },
-            Light::Point {
-                position,
-                intensity,
-            } => Light::Point {
-                position: m.transform_point3(position),
-                intensity,
-            },
-            Light::Spot {
-                position,
-                direction,
-                intensity,
-                cos_inner,
-                cos_outer,
-            } => Light::Spot {
-                position: m.transform_point3(position),
-                direction: turn(direction),
-                intensity,
-                cos_inner,
-                cos_outer,
-            },
-        }
-    }
-
-    pub fn power(&self) -> Vec3 {
-        match *self {
-            Light::Directional { irradiance, .. } => irradiance,
-            Light::Point { intensity, .. } | Light::Spot { intensity, .. } => intensity,
-        }
-    }
-}
-
-/// A light as loaded, before animation turned it.
+/// A light as loaded, in its own frame: world space for a RON light (the
+/// animate system turns and moves it from here), its node's frame for a
+/// light on a glTF node (an entity with a [`Parent`]: the place system puts
+/// it where the node is, every frame). The entity's [`Light`] is the result,
+/// in world space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BaseLight(pub Light);
+
+/// A glTF camera: the entity's [`Camera`] sits on its [`Parent`] node,
+/// looking down the node's -z with its +y up, placed every frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeCamera {
+    pub vfov_deg: f64,
+}
+
+impl NodeCamera {
+    /// The camera on a node whose world transform is `node`.
+    pub fn camera(&self, node: &DAffine3) -> Camera {
+        let position = node.transform_point3(DVec3::ZERO);
+        let forward = node.transform_vector3(DVec3::NEG_Z).normalize();
+        let up = node.transform_vector3(DVec3::Y).normalize();
+        Camera {
+            position,
+            look_at: position + forward,
+            up,
+            vfov_deg: self.vfov_deg,
+        }
+    }
+}
+
+/// A camera still to be aimed at the scene's meshes as posed at the
+/// animation's first frame (a glTF file without a camera, rendered on its
+/// own). The place system frames it once and removes the mark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FramingCamera;
+
+/// A directional light still to be aimed from the camera (a glTF file
+/// without lights, rendered on its own): once the camera is placed, from
+/// above, over the viewer's right shoulder. Removed once aimed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeyLight;
 
 /// A pinhole camera (CONVENTIONS.md, "Space and camera").
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,20 +1,27 @@
-//! Scene files into a hecs [`World`]: the RON schema and its validation
-//! ([`format`]), the components entities carry ([`components`]) and the
-//! loader that spawns them ([`load`]).
+//! Scene files into a hecs [`World`]: RON scenes ([`ron`]), glTF import
+//! ([`gltf`]) and glTF files rendered on their own ([`standalone`]), the
+//! components entities carry ([`components`]) and keyframe animation data
+//! ([`animation`]).
+//!
+//! Loading builds the world and nothing else: posing, transform
+//! propagation and the placing of lights and cameras are systems that run
+//! every frame (`crate::systems`).
 
 pub mod animation;
 pub mod components;
-pub mod format;
 pub mod gltf;
-pub mod load;
+pub mod ron;
 pub mod standalone;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 use hecs::World;
 
+use crate::error::{Error, Result};
 use crate::settings::RenderSettings;
+
+pub use ron::parse_scene;
 
 /// A loaded scene: entities in a hecs world plus scene-wide settings.
 pub struct Scene {
@@ -30,40 +37,36 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// Keyframe animation, if the scene has any.
     pub animation: Option<animation::Animation>,
+    /// The frame of `animation` the frame systems pose the scene at; `None`
+    /// leaves every entity as loaded.
+    pub frame: Option<u32>,
 }
 
-impl Scene {
-    /// Poses the scene at `frame` of its animation (a no-op without one);
-    /// returns whether anything moved.
-    pub fn set_frame(&mut self, frame: u32) -> bool {
-        match &self.animation {
-            Some(a) => {
-                let t = a.time_of(frame);
-                crate::systems::animate::animate(&mut self.world, a, t)
-            }
-            None => false,
-        }
+/// Reads and loads a scene: a RON scene file, or a glTF file (`.gltf`,
+/// `.glb`) rendered on its own.
+pub fn load_scene(path: &Path) -> Result<Scene> {
+    if is_gltf(path) {
+        standalone::gltf_scene(path, None)
+    } else {
+        ron::read_scene(path)
     }
 }
-
-pub use load::{load_scene, parse_scene};
 
 /// [`load_scene`], choosing a glTF file's animation by name (RON scenes
 /// carry their own `animation` section and take no name).
-pub fn load_scene_with_animation(
-    path: &std::path::Path,
-    animation: Option<&str>,
-) -> crate::Result<Scene> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match (animation, ext.as_deref()) {
-        (Some(name), Some("gltf" | "glb")) => standalone::gltf_scene_animated(path, Some(name)),
-        (Some(_), _) => Err(crate::Error::Settings(format!(
+pub fn load_scene_with_animation(path: &Path, animation: Option<&str>) -> Result<Scene> {
+    match animation {
+        Some(name) if is_gltf(path) => standalone::gltf_scene(path, Some(name)),
+        Some(_) => Err(Error::Settings(format!(
             "--animation picks a glTF animation; {} is not a glTF file",
             path.display()
         ))),
-        (None, _) => load_scene(path),
+        None => load_scene(path),
     }
+}
+
+fn is_gltf(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
 }

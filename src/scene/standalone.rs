@@ -1,5 +1,9 @@
-//! A glTF file rendered on its own: its first camera, else one framing the
-//! scene; its lights, else a default key light; a neutral background.
+//! A glTF file rendered on its own: its first camera, else one that frames
+//! the scene; its lights, else a default key light; a neutral background.
+//!
+//! The loader only spawns: a glTF camera is an entity on its node and a
+//! framing camera or key light is an entity marked for aiming, and the
+//! place system (`crate::systems::place`) puts them where they belong.
 
 use std::path::Path;
 
@@ -9,11 +13,11 @@ use hecs::World;
 use super::Scene;
 use super::animation::Animation;
 use super::components::{
-    BaseLight, Camera, GlobalTransform, Light, MeshGeometry, Name, Shape, Transform,
+    Camera, FramingCamera, GlobalTransform, KeyLight, Name, NodeCamera, Parent, Transform,
 };
-use super::gltf::{gltf_animation, read_gltf, spawn_gltf};
-use super::load::place_lights;
+use super::gltf::{GltfCamera, gltf_animation, read_gltf, spawn_gltf, spawn_lights};
 use crate::error::{Error, Result};
+use crate::light::Light;
 use crate::settings::RenderSettings;
 
 /// Radiance of the background behind a model rendered on its own.
@@ -27,16 +31,10 @@ pub const DEFAULT_AMBIENT: f32 = 0.1;
 /// Vertical field of view of the framing camera, degrees.
 pub const FRAMING_VFOV: f64 = 40.0;
 
-pub fn gltf_scene(path: &Path) -> Result<Scene> {
-    gltf_scene_animated(path, None)
-}
-
-/// Frames per second of a glTF file's animation rendered on its own.
-pub const GLTF_FPS: f64 = 24.0;
-
-/// [`gltf_scene`] with the file's animation `animation` (by name), or its
-/// first, attached: 24 frames per second over the animation's length.
-pub fn gltf_scene_animated(path: &Path, animation: Option<&str>) -> Result<Scene> {
+/// Loads a glTF file as a scene of its own, with its animation `animation`
+/// (by name), or its first, attached: 24 frames per second over the
+/// animation's length, posed at its first frame.
+pub fn gltf_scene(path: &Path, animation: Option<&str>) -> Result<Scene> {
     let file = read_gltf(path)?;
     let mut world = World::new();
     let root = world.spawn((
@@ -45,65 +43,38 @@ pub fn gltf_scene_animated(path: &Path, animation: Option<&str>) -> Result<Scene
         GlobalTransform(DAffine3::IDENTITY),
     ));
     let mut imported = spawn_gltf(&mut world, &file, None, root, None)?;
-    let clip =
-        gltf_animation(&file, &mut imported, animation)?.map(|(tracks, duration)| Animation {
-            fps: GLTF_FPS,
-            frames: (0, (duration * GLTF_FPS).ceil() as u32 + 1),
-            tracks,
-        });
-    // Pose the first frame before framing the camera and placing lights.
-    if let Some(a) = &clip {
-        crate::systems::animate::animate(&mut world, a, a.time_of(a.frames.0));
-    }
-    crate::systems::transforms::propagate_transforms(&mut world);
-    place_lights(&mut world, &imported.lights);
-    let global = |world: &World, e| {
-        world
-            .get::<&GlobalTransform>(e)
-            .map_or(DAffine3::IDENTITY, |g| g.0)
-    };
+    let clip = gltf_animation(&file, &mut imported, animation)?
+        .map(|(tracks, duration)| Animation::gltf_clip(tracks, duration));
+    spawn_lights(&mut world, &imported.lights);
 
     let mut settings = RenderSettings::default();
     let camera = match imported.cameras.first() {
-        Some(&(node, yfov, aspect)) => {
-            let g = global(&world, node);
-            let position = g.transform_point3(DVec3::ZERO);
-            let forward = g.transform_vector3(DVec3::NEG_Z).normalize();
-            let up = g.transform_vector3(DVec3::Y).normalize();
-            if let Some(a) = aspect.filter(|a| a.is_finite() && *a > 0.0) {
+        Some(c) => {
+            if let Some(a) = c.aspect_ratio.filter(|a| a.is_finite() && *a > 0.0) {
                 settings.width = ((settings.height as f64 * a).round() as u32).clamp(1, 65536);
             }
-            let vfov_deg = yfov.to_degrees();
-            let usable =
-                vfov_deg > 0.0 && vfov_deg < 180.0 && position.is_finite() && forward.is_finite();
-            if !usable {
-                return Err(Error::Gltf {
-                    file: path.to_path_buf(),
-                    message: "its first camera has an unusable pose or field of view".into(),
-                });
-            }
-            Camera {
-                position,
-                look_at: position + forward,
-                up,
-                vfov_deg,
-            }
+            Some(node_camera(c, path)?)
         }
-        None => framing_camera(&world, &imported.instances, path)?,
+        None if imported.instances.is_empty() => {
+            return Err(Error::Gltf {
+                file: path.to_path_buf(),
+                message: "its scene has no triangles to render".into(),
+            });
+        }
+        None => None,
     };
     let no_lights = imported.lights.is_empty();
     if no_lights {
-        // From above, behind the viewer's right shoulder.
-        let view = (camera.look_at - camera.position).normalize();
-        let right = view.cross(camera.up).normalize();
-        let direction = (view + right * 0.5 - camera.up * 1.5).normalize();
         let light = Light::Directional {
-            direction,
+            direction: DVec3::NEG_Y,
             irradiance: Vec3::splat(DEFAULT_LIGHT_IRRADIANCE),
         };
-        world.spawn((light, BaseLight(light)));
+        world.spawn((light, KeyLight));
     }
-    world.spawn((camera,));
+    match camera {
+        Some(mounted) => world.spawn(mounted),
+        None => world.spawn((framing_placeholder(), FramingCamera)),
+    };
     Ok(Scene {
         world,
         settings,
@@ -111,43 +82,38 @@ pub fn gltf_scene_animated(path: &Path, animation: Option<&str>) -> Result<Scene
         ambient_light: Vec3::splat(if no_lights { DEFAULT_AMBIENT } else { 0.0 }),
         source: path.to_path_buf(),
         warnings: imported.warnings,
+        frame: clip.as_ref().map(|a| a.frames.0),
         animation: clip,
     })
 }
 
-/// A camera in front of the scene (+z, glTF's front), a little above and to
-/// the right, far enough that the bounding sphere fills the view.
-fn framing_camera(world: &World, instances: &[hecs::Entity], path: &Path) -> Result<Camera> {
-    let mut lo = DVec3::splat(f64::INFINITY);
-    let mut hi = DVec3::splat(f64::NEG_INFINITY);
-    for &e in instances {
-        let (Ok(shape), Ok(g)) = (world.get::<&Shape>(e), world.get::<&GlobalTransform>(e)) else {
-            continue;
-        };
-        let Shape::Mesh(mesh) = *shape else { continue };
-        let Ok(geometry) = world.get::<&MeshGeometry>(mesh) else {
-            continue;
-        };
-        for p in &geometry.positions {
-            let w = g.0.transform_point3(p.as_dvec3());
-            lo = lo.min(w);
-            hi = hi.max(w);
-        }
-    }
-    if !(lo.x <= hi.x) {
+/// The file's first camera, checked in the file's rest pose: the camera
+/// as it stands there, mounted on its node.
+fn node_camera(c: &GltfCamera, path: &Path) -> Result<(Camera, NodeCamera, Parent)> {
+    let mount = NodeCamera {
+        vfov_deg: c.yfov.to_degrees(),
+    };
+    let camera = mount.camera(&c.rest);
+    let usable = mount.vfov_deg > 0.0
+        && mount.vfov_deg < 180.0
+        && camera.position.is_finite()
+        && camera.look_at.is_finite()
+        && camera.up.is_finite();
+    if !usable {
         return Err(Error::Gltf {
             file: path.to_path_buf(),
-            message: "its scene has no triangles to render".into(),
+            message: "its first camera has an unusable pose or field of view".into(),
         });
     }
-    let centre = (lo + hi) * 0.5;
-    let radius = ((hi - lo).length() * 0.5).max(1e-9);
-    let distance = radius / (FRAMING_VFOV.to_radians() * 0.5).sin() * 1.05;
-    let dir = DVec3::new(0.35, 0.45, 1.0).normalize();
-    Ok(Camera {
-        position: centre + dir * distance,
-        look_at: centre,
+    Ok((camera, mount, Parent(c.node)))
+}
+
+/// Where a framing camera stands until the place system aims it.
+fn framing_placeholder() -> Camera {
+    Camera {
+        position: DVec3::Z,
+        look_at: DVec3::ZERO,
         up: DVec3::Y,
         vfov_deg: FRAMING_VFOV,
-    })
+    }
 }

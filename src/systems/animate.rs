@@ -4,8 +4,9 @@
 use glam::DQuat;
 use hecs::World;
 
+use crate::light::Light;
 use crate::scene::animation::{Animation, Property, Target, Value};
-use crate::scene::components::{BaseLight, Camera, Light, Transform};
+use crate::scene::components::{BaseLight, Camera, Transform};
 
 /// Applies `animation` at time `t`. Returns whether anything changed, so a
 /// sequence can reuse the previous frame when nothing did.

@@ -4,16 +4,16 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
-use glam::{Affine3A, DAffine3, DVec3, Mat3A, Vec3A};
+use glam::{Affine3A, DAffine3, DVec3, Mat3A};
 use hecs::{Entity, World};
 
 use super::accel::{AccelFrame, BlasHandle};
 use super::plan::FramePlan;
-use crate::render::scene::{CameraRays, Instance, InstanceShape, RenderLight, RenderScene};
+use crate::light::Light;
+use crate::material::Material;
+use crate::render::scene::{CameraRays, Instance, InstanceShape, RenderScene};
 use crate::scene::Scene;
-use crate::scene::components::{
-    Camera, GlobalTransform, Light, Material, MaterialRef, MaterialSlots, Shape,
-};
+use crate::scene::components::{Camera, GlobalTransform, MaterialRef, MaterialSlots, Shape};
 
 /// The camera entity's component (the loader spawns exactly one).
 pub fn camera(world: &World) -> Camera {
@@ -46,7 +46,7 @@ fn camera_rays(c: &Camera, width: u32, height: u32) -> CameraRays {
     }
 }
 
-pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3) -> RenderScene {
+pub fn extract(scene: &Scene, accel: AccelFrame, plan: &FramePlan, origin: DVec3) -> RenderScene {
     let world = &scene.world;
     let to_render = DAffine3::from_translation(-origin);
 
@@ -112,40 +112,11 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3)
         .lights
         .iter()
         .map(|&e| {
-            let light = world
+            world
                 .get::<&Light>(e)
                 .expect("light entity")
-                .transformed(&to_render);
-            let f32v = |p: DVec3| Vec3A::from(p.as_vec3());
-            match light {
-                Light::Directional {
-                    direction,
-                    irradiance,
-                } => RenderLight::Directional {
-                    to_light: f32v(-direction),
-                    irradiance,
-                },
-                Light::Point {
-                    position,
-                    intensity,
-                } => RenderLight::Point {
-                    position: f32v(position),
-                    intensity,
-                },
-                Light::Spot {
-                    position,
-                    direction,
-                    intensity,
-                    cos_inner,
-                    cos_outer,
-                } => RenderLight::Spot {
-                    position: f32v(position),
-                    direction: f32v(direction),
-                    intensity,
-                    cos_inner,
-                    cos_outer,
-                },
-            }
+                .transformed(&to_render)
+                .to_render()
         })
         .collect();
 
@@ -162,6 +133,6 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: FramePlan, origin: DVec3)
         lights,
         background: scene.background,
         ambient_light: scene.ambient_light,
-        plan,
+        shadows: plan.shadow_wave,
     }
 }

@@ -3,7 +3,9 @@
 
 use hecs::{Entity, World};
 
-use crate::scene::components::{Light, Material, MaterialRef, MaterialSlots, Shape};
+use crate::light::Light;
+use crate::material::Material;
+use crate::scene::components::{MaterialRef, MaterialSlots, Shape};
 
 /// What this frame needs.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -33,7 +33,7 @@ pub fn scene(name: &str) -> Scene {
 }
 
 pub fn extract(scene: &mut Scene) -> RenderScene {
-    wavetrace::systems::run_frame_systems(scene).0
+    wavetrace::systems::run_frame_systems(scene).render
 }
 
 pub fn scenes_dir_files() -> Vec<PathBuf> {
@@ -52,8 +52,10 @@ pub fn exists(p: &Path) -> bool {
 
 use glam::{DVec3, Vec3};
 use hecs::World;
+use wavetrace::light::Light;
+use wavetrace::material::Material;
 use wavetrace::scene::components::{
-    Camera, GlobalTransform, Light, Material, MaterialRef, MeshGeometry, Name, Shape, Transform,
+    Camera, GlobalTransform, MaterialRef, MeshGeometry, Name, Shape, Transform,
 };
 
 /// A small deterministic generator (PCG32), so every stress run is the same.
@@ -148,6 +150,7 @@ pub fn build_scene(
         source: "generated".into(),
         warnings: Vec::new(),
         animation: None,
+        frame: None,
     }
 }
 

@@ -1,5 +1,5 @@
 //! Image textures: linear RGB texels, bilinear filtering, glTF wrap modes,
-//! and KHR_texture_transform's UV affine map.
+//! and KHR_texture_transform's UV affine map (see [`crate::material`]).
 
 use std::sync::Arc;
 

@@ -1,0 +1,133 @@
+//! Hit reconstruction: the surface point, normals, texture coordinates,
+//! vertex colour and material of a hit, from the ray and what the
+//! intersection found; and the albedo there.
+
+use glam::{Vec2, Vec3, Vec3A};
+
+use super::scene::{InstanceShape, RenderScene};
+use super::trace::Hit;
+use crate::geom::float::gamma;
+use crate::geom::offset::{transform_point_with_error, transform_ray};
+use crate::material::{Albedo, Material};
+
+/// A surface point in render space.
+#[derive(Clone, Copy, Debug)]
+pub struct Surface {
+    pub p: Vec3A,
+    /// Absolute error bound of `p`, per axis.
+    pub p_err: Vec3A,
+    /// Unit geometric normal: outward for spheres, +y for quads and planes,
+    /// counter-clockwise for triangles.
+    pub ng: Vec3A,
+    /// Unit shading normal, in `ng`'s hemisphere.
+    pub ns: Vec3A,
+    pub material: u32,
+    /// Texture coordinates, sets 0 and 1 (zero where the mesh has none).
+    pub uv: [Vec2; 2],
+    /// Vertex colour (white where the mesh has none).
+    pub color: Vec3,
+}
+
+/// Reconstructs the surface point of `hit` for the ray `o + t d`.
+pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
+    let inst = &scene.instances[hit.instance as usize];
+    let (ol, dl, dt) = transform_ray(&inst.to_local, o, d);
+    let tl = hit.t - dt;
+    let mut slot = 0;
+    let mut uv = [Vec2::ZERO; 2];
+    let mut color = Vec3::ONE;
+    let (pl, err_l, ngl, nsl) = match inst.shape {
+        InstanceShape::Sphere { radius } => {
+            let p = ol + tl * dl;
+            // Re-project onto the sphere: the error is then a few ulps of |p|.
+            let p = p * (radius / p.length());
+            (p, gamma(5) * p.abs(), p, p)
+        }
+        InstanceShape::Quad { .. } | InstanceShape::Plane => {
+            let mut p = ol + tl * dl;
+            let err = gamma(5) * (ol.abs() + (tl * dl).abs());
+            p.y = 0.0;
+            (p, Vec3A::new(err.x, 0.0, err.z), Vec3A::Y, Vec3A::Y)
+        }
+        InstanceShape::Mesh(m) => {
+            let blas = &scene.meshes[m as usize];
+            let [p0, p1, p2] = blas.triangles[hit.prim as usize];
+            let (b1, b2) = (hit.u, hit.v);
+            let b0 = 1.0 - b1 - b2;
+            let p = b0 * p0 + b1 * p1 + b2 * p2;
+            let err = gamma(7) * ((b0 * p0).abs() + (b1 * p1).abs() + (b2 * p2).abs());
+            let ng = (p1 - p0).cross(p2 - p0);
+            let prim = hit.prim as usize;
+            for (set, uvs) in uv.iter_mut().zip(&blas.uvs) {
+                if let Some(t) = uvs {
+                    let [a, b, c] = t[prim];
+                    *set = b0 * a + b1 * b + b2 * c;
+                }
+            }
+            if let Some(c) = &blas.colors {
+                let [a, b, cc] = c[prim];
+                color = b0 * a + b1 * b + b2 * cc;
+            }
+            if let Some(s) = &blas.slots {
+                slot = s[prim];
+            }
+            let ns = match &blas.normals {
+                Some(normals) => {
+                    let [n0, n1, n2] = normals[hit.prim as usize];
+                    let n = b0 * n0 + b1 * n1 + b2 * n2;
+                    // Zero or NaN vertex normals fall back to the geometric one.
+                    if n.length_squared() > 0.0 && n.is_finite() {
+                        n
+                    } else {
+                        ng
+                    }
+                }
+                None => ng,
+            };
+            (p, err, ng, ns)
+        }
+    };
+    let (p, p_err) = transform_point_with_error(&inst.to_world, pl, err_l);
+    let ng = (inst.normal_to_world * ngl).normalize_or_zero();
+    let mut ns = (inst.normal_to_world * nsl).normalize_or_zero();
+    if ns == Vec3A::ZERO {
+        ns = ng;
+    } else if ns.dot(ng) < 0.0 {
+        ns = -ns;
+    }
+    Surface {
+        p,
+        p_err,
+        ng,
+        ns,
+        material: scene.material_slots
+            [(inst.materials + slot.min(inst.material_count - 1)) as usize],
+        uv,
+        color,
+    }
+}
+
+/// The material's albedo at a surface point: its colour or checker, times
+/// its texture and the vertex colour.
+#[inline]
+pub fn albedo(scene: &RenderScene, m: &Material, s: &Surface) -> Vec3 {
+    let mut a = base_albedo(scene, m, s.p) * s.color;
+    if let Some(t) = &m.albedo_texture {
+        a *= t.sample(&s.uv);
+    }
+    a
+}
+
+#[inline]
+fn base_albedo(scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
+    match m.albedo {
+        Albedo::Solid(c) => c,
+        Albedo::Checker { size, a, b } => {
+            // World coordinates in f64: the checker is anchored to the world.
+            let x = scene.origin.x + p.x as f64;
+            let z = scene.origin.z + p.z as f64;
+            let cell = (x / size).floor() as i64 + (z / size).floor() as i64;
+            if cell.rem_euclid(2) == 0 { a } else { b }
+        }
+    }
+}

@@ -1,0 +1,153 @@
+//! glTF materials to Whitted weights (README, "glTF materials"), their
+//! textures and the images behind them, each decoded once.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::Vec3;
+use hecs::{Entity, World};
+
+use super::read::resolve_uri;
+use super::{Importer, err};
+use crate::color::srgb_decode;
+use crate::error::Result;
+use crate::material::texture::{Texture, TextureRef, Wrap};
+use crate::material::{Albedo, Material};
+use crate::scene::components::Name;
+
+impl Importer<'_> {
+    pub(super) fn material(&mut self, world: &mut World, gm: &gltf::Material) -> Result<Entity> {
+        let index = gm.index();
+        if let Some(&e) = self.materials.get(&index) {
+            return Ok(e);
+        }
+        let m = self.convert_material(gm)?;
+        let name = gm
+            .name()
+            .map_or_else(|| format!("glTF material {index:?}"), str::to_string);
+        let e = world.spawn((Name(name), m));
+        self.materials.insert(index, e);
+        Ok(e)
+    }
+
+    /// The glTF metallic-roughness to Whitted mapping of the README.
+    fn convert_material(&mut self, gm: &gltf::Material) -> Result<Material> {
+        let pbr = gm.pbr_metallic_roughness();
+        let [r, g, b, _] = pbr.base_color_factor();
+        let base = Vec3::new(r, g, b);
+        let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+        let roughness = pbr.roughness_factor().clamp(0.0, 1.0);
+        let transmission = gm
+            .transmission()
+            .map_or(0.0, |t| t.transmission_factor())
+            .clamp(0.0, 1.0);
+        let ior = gm.ior().unwrap_or(1.5).max(1.0);
+        let gloss = (1.0 - roughness) * (1.0 - roughness);
+        let albedo_texture = self.texture_ref(pbr.base_color_texture())?;
+        let emission_texture = self.texture_ref(gm.emissive_texture())?;
+        let emission = Vec3::from(gm.emissive_factor()) * gm.emissive_strength().unwrap_or(1.0);
+        if gm.unlit() {
+            return Ok(Material {
+                albedo: Albedo::Solid(base),
+                albedo_texture: None,
+                emission_texture: albedo_texture,
+                ambient: 0.0,
+                diffuse: 0.0,
+                specular: 0.0,
+                reflect: Vec3::ZERO,
+                emission: base,
+                ..Material::default()
+            });
+        }
+        let alpha = (roughness * roughness).max(1e-3);
+        let diffuse = (1.0 - transmission) * (1.0 - metallic * gloss);
+        Ok(Material {
+            albedo: Albedo::Solid(base),
+            albedo_texture,
+            emission_texture,
+            ambient: diffuse,
+            diffuse,
+            specular: 0.25 * (1.0 - roughness) * (1.0 - transmission),
+            shininess: (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 4096.0),
+            reflect: if transmission > 0.0 {
+                Vec3::ONE
+            } else {
+                base * (metallic * gloss)
+            },
+            transmit: base * transmission,
+            ior,
+            fresnel: transmission > 0.0,
+            emission,
+        })
+    }
+
+    /// The texture a material slot names, if any: its image, sampler, UV
+    /// set and KHR_texture_transform.
+    fn texture_ref(&mut self, info: Option<gltf::texture::Info>) -> Result<Option<TextureRef>> {
+        let Some(info) = info else {
+            return Ok(None);
+        };
+        let texture = info.texture();
+        let (tex_coord, transform) = (info.tex_coord(), info.texture_transform());
+        let image = texture.source();
+        let (width, height, texels) = self.image(&image)?;
+        let sampler = texture.sampler();
+        let wrap = |m: gltf::texture::WrappingMode| match m {
+            gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+            gltf::texture::WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+            gltf::texture::WrappingMode::Repeat => Wrap::Repeat,
+        };
+        let (texcoord, transform) = match transform {
+            Some(t) => (
+                t.tex_coord().unwrap_or(tex_coord),
+                TextureRef::khr_transform(t.offset(), t.rotation(), t.scale()),
+            ),
+            None => (tex_coord, TextureRef::IDENTITY),
+        };
+        Ok(Some(TextureRef {
+            texture: Arc::new(Texture {
+                width,
+                height,
+                texels,
+                wrap_s: wrap(sampler.wrap_s()),
+                wrap_t: wrap(sampler.wrap_t()),
+            }),
+            texcoord,
+            transform,
+        }))
+    }
+
+    /// Decodes an image once, sRGB to linear.
+    fn image(&mut self, image: &gltf::Image) -> Result<(u32, u32, Arc<[Vec3]>)> {
+        if let Some(cached) = self.images.get(&image.index()) {
+            return Ok(cached.clone());
+        }
+        let path = &self.file.path;
+        let bytes: Vec<u8> = match image.source() {
+            gltf::image::Source::View { view, .. } => {
+                let buf = &self.file.buffers[view.buffer().index()];
+                buf.get(view.offset()..view.offset() + view.length())
+                    .ok_or_else(|| {
+                        err(
+                            path,
+                            format!("image {} lies outside its buffer", image.index()),
+                        )
+                    })?
+                    .to_vec()
+            }
+            gltf::image::Source::Uri { uri, .. } => {
+                resolve_uri(path, path.parent().unwrap_or(Path::new(".")), uri)?
+            }
+        };
+        let decoded = image::load_from_memory(&bytes)
+            .map_err(|e| err(path, format!("image {}: {e}", image.index())))?
+            .into_rgb8();
+        let (w, h) = decoded.dimensions();
+        let texels: Arc<[Vec3]> = decoded
+            .pixels()
+            .map(|p| Vec3::from(p.0.map(|c| srgb_decode(c as f32 / 255.0))))
+            .collect();
+        self.images.insert(image.index(), (w, h, texels.clone()));
+        Ok((w, h, texels))
+    }
+}

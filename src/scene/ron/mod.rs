@@ -1,0 +1,46 @@
+//! RON scene files: the schema ([`format`]), where an item stands in the
+//! text ([`locate`], over [`scan`]), value checks ([`validate`]), conversion of each item
+//! ([`convert`]), animation tracks ([`tracks`]) and spawning ([`spawn`]).
+
+pub mod convert;
+pub mod format;
+pub mod locate;
+pub mod scan;
+pub mod spawn;
+pub mod tracks;
+pub mod validate;
+
+use std::path::Path;
+
+use super::Scene;
+use crate::error::{Error, Result};
+use format::SceneFile;
+use locate::Locator;
+use validate::Validator;
+
+/// Loads a scene from RON text; `path` is used in messages and to resolve
+/// the glTF files it names.
+pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
+    let options =
+        ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+    let file: SceneFile = options.from_str(text).map_err(|e| Error::Parse {
+        file: path.to_path_buf(),
+        line: e.span.start.line,
+        column: e.span.start.col,
+        message: e.code.to_string(),
+    })?;
+    Validator {
+        file: path,
+        locator: Locator::new(text),
+    }
+    .build(file)
+}
+
+/// Reads and loads a RON scene file.
+pub fn read_scene(path: &Path) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_scene(&text, path)
+}
