@@ -93,6 +93,49 @@ fn an_animated_frame_equals_render_at_that_frame() {
 }
 
 #[test]
+fn animate_takes_the_same_overrides_as_render() {
+    // Every quality and exposure flag of `render`, given to `animate`, gives
+    // the same frame as `render --frame` with them; and they take effect.
+    let flags = [
+        "--exposure",
+        "0.25",
+        "--min-weight",
+        "0.01",
+        "--adaptive-threshold",
+        "0.1",
+        "--adaptive-level",
+        "1",
+        "--bvh-quality",
+        "fastest",
+        "--max-depth",
+        "3",
+    ];
+    let dir = scratch("overrides");
+    animate(&dir, &flags);
+    let single = dir.join("single.png");
+    let orbit = orbit();
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "render".as_ref(),
+        orbit.as_os_str(),
+        "-o".as_ref(),
+        single.as_os_str(),
+        "-q".as_ref(),
+    ];
+    args.extend(
+        ["--frame", "5", "--width", "48", "--height", "36"]
+            .iter()
+            .chain(&flags)
+            .map(std::ffi::OsStr::new),
+    );
+    run(&args);
+    let frame5 = std::fs::read(dir.join("f_0005.png")).unwrap();
+    assert_eq!(frame5, std::fs::read(&single).unwrap());
+    let plain = scratch("overrides-plain");
+    animate(&plain, &[]);
+    assert_ne!(frame5, std::fs::read(plain.join("f_0005.png")).unwrap());
+}
+
+#[test]
 fn shards_together_render_every_frame_once() {
     let whole = scratch("whole");
     animate(&whole, &[]);
