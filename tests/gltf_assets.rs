@@ -322,3 +322,80 @@ fn negative_scale_test_rows_match_their_mirrored_halves() {
         "more checks than crosses: {g1}/{r1}, {g2}/{r2}"
     );
 }
+
+/// Albedo luminance of the surface a ray from behind (-z) meets at world
+/// point (x, y) of the z = 0 plane: TextureTransformTest's panels, seen
+/// from the back so that the marker quads in front (z = 0.01) do not hide
+/// them.
+fn panel_albedo(scene: &mut wavetrace::Scene, x: f64, y: f64) -> Option<f32> {
+    use wavetrace::render::surface::{albedo, surface};
+    let rs = wavetrace::systems::run_frame_systems(scene).render;
+    let p = (glam::DVec3::new(x, y, -1.0) - rs.origin).as_vec3();
+    let o = glam::Vec3A::from(p);
+    let d = glam::Vec3A::Z;
+    let hit = wavetrace::render::trace::intersect(&rs, o, d, f32::INFINITY);
+    if !hit.is_hit() || (hit.t - 1.0).abs() > 1e-3 {
+        return None;
+    }
+    let s = surface(&rs, o, d, &hit);
+    let a = albedo(&rs, &rs.materials[s.material as usize], &s);
+    Some(a.dot(Vec3::new(0.2126, 0.7152, 0.0722)))
+}
+
+/// Dark (arrow) samples of the panel within `r` of marker centre (x, y).
+fn arrow_near(scene: &mut wavetrace::Scene, (x, y): (f64, f64), r: f64) -> usize {
+    let mut dark = 0;
+    for i in -10..=10 {
+        for j in -10..=10 {
+            let (dx, dy) = (i as f64 * r / 10.0, j as f64 * r / 10.0);
+            if dx * dx + dy * dy <= r * r
+                && panel_albedo(scene, x + dx, y + dy).is_some_and(|l| l < 0.05)
+            {
+                dark += 1;
+            }
+        }
+    }
+    dark
+}
+
+/// Of 8 steps from `from` towards `to` (40% to 75% of the way), how many
+/// meet the arrow within 0.04 on either side of the line.
+fn arrow_along(scene: &mut wavetrace::Scene, from: (f64, f64), to: (f64, f64)) -> usize {
+    let (dx, dy) = (to.0 - from.0, to.1 - from.1);
+    let len = (dx * dx + dy * dy).sqrt();
+    let (nx, ny) = (-dy / len, dx / len);
+    (0..8)
+        .filter(|&k| {
+            let f = 0.4 + 0.05 * k as f64;
+            (-4..=4).any(|w| {
+                let o = w as f64 * 0.01;
+                let (x, y) = (from.0 + f * dx + o * nx, from.1 + f * dy + o * ny);
+                panel_albedo(scene, x, y).is_some_and(|l| l < 0.05)
+            })
+        })
+        .count()
+}
+
+#[test]
+fn texture_transform_test_arrows_point_at_their_green_markers() {
+    let Some(dir) = assets() else { return };
+    let mut scene =
+        load_scene(&dir.join("TextureTransformTest/glTF/TextureTransformTest.gltf")).unwrap();
+    // Positions from the file. The "Rotation" panel (centre (-1.1, -0.55),
+    // UV (0, 0) at its top-left corner) turns the arrow about that corner:
+    // its Correct marker lies at (-0.079, -0.516) from the centre, its
+    // Error marker (rotated the other way) at (0.516, 0.079), both 1.1 from
+    // the corner. The "All" panel's Correct marker is at (-0.07, -0.25)
+    // from its centre (1.1, -0.55), where the arrow's tip must be.
+    let corner = (-1.6, -0.05);
+    let correct = (-1.1 - 0.079, -0.55 - 0.516);
+    let error = (-1.1 + 0.516, -0.55 + 0.079);
+    let to_correct = arrow_along(&mut scene, corner, correct);
+    let to_error = arrow_along(&mut scene, corner, error);
+    assert!(
+        to_correct >= 7 && to_error == 0,
+        "rotation: the arrow runs {to_correct}/8 towards the green marker, {to_error}/8 towards the red"
+    );
+    let all = arrow_near(&mut scene, (1.1 - 0.07, -0.55 - 0.25), 0.2);
+    assert!(all > 5, "all: {all} dark samples near the green marker");
+}

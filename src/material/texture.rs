@@ -70,14 +70,18 @@ impl TextureRef {
     pub const IDENTITY: [f32; 6] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0];
 
     /// KHR_texture_transform: `T(offset) * R(rotation) * S(scale)` applied to
-    /// `(u, v, 1)`, with the rotation matrix of the extension's GLSL.
+    /// `(u, v, 1)`. The rotation turns UVs counter-clockwise as seen in UV
+    /// space, whose v axis points down: `R = [[cos, sin], [-sin, cos]]`, the
+    /// transpose of the extension's GLSL listing, which is a known erratum
+    /// (KhronosGroup/glTF issue 1563; Babylon, three.js, Blender and the
+    /// sample model TextureTransformTest all use this form).
     pub fn khr_transform(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [f32; 6] {
         let (s, c) = rotation.sin_cos();
         [
             c * scale[0],
-            -s * scale[1],
+            s * scale[1],
             offset[0],
-            s * scale[0],
+            -s * scale[0],
             c * scale[1],
             offset[1],
         ]
@@ -136,14 +140,21 @@ mod tests {
     }
 
     #[test]
-    fn texture_transform_matches_the_extension() {
-        // Rotation by 90 degrees maps (1, 0) to (0, 1) (the GLSL column form).
+    fn texture_transform_rotates_counter_clockwise_in_v_down_uv_space() {
+        let apply = |m: [f32; 6], (u, v): (f32, f32)| {
+            (m[0] * u + m[1] * v + m[2], m[3] * u + m[4] * v + m[5])
+        };
+        // A quarter turn counter-clockwise on the screen, v pointing down:
+        // right (1, 0) goes to up (0, -1), and down (0, 1) to right (1, 0).
+        let m = TextureRef::khr_transform([0.0, 0.0], std::f32::consts::FRAC_PI_2, [1.0, 1.0]);
+        let (u, v) = apply(m, (1.0, 0.0));
+        assert!(u.abs() < 1e-6 && (v + 1.0).abs() < 1e-6, "{u} {v}");
+        let (u, v) = apply(m, (0.0, 1.0));
+        assert!((u - 1.0).abs() < 1e-6 && v.abs() < 1e-6, "{u} {v}");
+        // Scale first, then rotate, then offset: (1, 0) scaled by 2 to
+        // (2, 0), turned to (0, -2), moved by (0.5, 0) to (0.5, -2).
         let m = TextureRef::khr_transform([0.5, 0.0], std::f32::consts::FRAC_PI_2, [2.0, 1.0]);
-        let (u, v) = (1.0, 0.0);
-        let (u2, v2) = (m[0] * u + m[1] * v + m[2], m[3] * u + m[4] * v + m[5]);
-        assert!(
-            (u2 - 0.5).abs() < 1e-6 && (v2 - 2.0).abs() < 1e-6,
-            "{u2} {v2}"
-        );
+        let (u, v) = apply(m, (1.0, 0.0));
+        assert!((u - 0.5).abs() < 1e-6 && (v + 2.0).abs() < 1e-6, "{u} {v}");
     }
 }
