@@ -385,25 +385,6 @@ fn a_gltf_object_in_a_ron_scene_plays_its_named_animation() {
     );
 }
 
-/// Standard base64 (with padding), for the glTF test files below.
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::new();
-    for c in bytes.chunks(3) {
-        let n = (c[0] as u32) << 16
-            | (*c.get(1).unwrap_or(&0) as u32) << 8
-            | *c.get(2).unwrap_or(&0) as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
 /// A glTF file: node "rig" slides from x = 0 to x = 2 over one second
 /// (frames 0 to 24); a point light of intensity 10 sits 2 above it; a camera
 /// looks straight down from 5 above either the rig (`camera_on_rig`) or the
@@ -454,7 +435,7 @@ fn rig_gltf(dir: &Path, camera_on_rig: bool) -> PathBuf {
   "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}]
 }}"#,
         len = bytes.len(),
-        data = base64(&bytes),
+        data = common::base64(&bytes),
     );
     let path = dir.join(if camera_on_rig {
         "eye_on_rig.gltf"

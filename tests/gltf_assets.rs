@@ -316,23 +316,80 @@ fn negative_scale_test_rows_match_their_mirrored_halves() {
     assert!(g1 > 20 && g2 > 20, "checks: {g1} {g2}");
     let close = |a: usize, b: usize| (a as f64 - b as f64).abs() <= 0.35 * a.max(b) as f64;
     assert!(close(g1, g2), "checks per row: {g1} vs {g2}");
-    assert!(close(r1, r2), "crosses per row: {r1} vs {r2}");
-    assert!(
-        g1 > r1 && g2 > r2,
-        "more checks than crosses: {g1}/{r1}, {g2}/{r2}"
-    );
+    // The back column's quads are single-sided and face away: each shows
+    // the green check behind it, never its red cross.
+    assert!(r1 + r2 <= 2, "red crosses shown: {r1} and {r2}");
 }
 
-/// Albedo luminance of the surface a ray from behind (-z) meets at world
-/// point (x, y) of the z = 0 plane: TextureTransformTest's panels, seen
-/// from the back so that the marker quads in front (z = 0.01) do not hide
-/// them.
+#[test]
+fn texture_settings_test_hides_the_back_of_its_single_sided_quad() {
+    let Some(dir) = assets() else { return };
+    let frame = render_small(
+        &dir.join("TextureSettingsTest/glTF-Binary/TextureSettingsTest.glb"),
+        320,
+        240,
+    );
+    let f = &frame.film;
+    let red = |c: Vec3| c.x > 0.2 && c.y < 0.4 * c.x && c.z < 0.4 * c.x;
+    let crosses = f.pixels.iter().filter(|c| red(**c)).count();
+    assert!(crosses <= 2, "{crosses} red pixels: a back face is shown");
+}
+
+/// A glTF file of one unit quad in z = 0 whose counter-clockwise (front)
+/// side faces +z, white, single- or double-sided.
+fn quad_gltf(dir: &Path, double_sided: bool) -> PathBuf {
+    let floats: [f32; 12] = [
+        -0.5, -0.5, 0.0, 0.5, -0.5, 0.0, 0.5, 0.5, 0.0, -0.5, 0.5, 0.0,
+    ];
+    let mut bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    bytes.extend([0u16, 1, 2, 0, 2, 3].iter().flat_map(|i| i.to_le_bytes()));
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0}}],
+  "materials": [{{"doubleSided": {double_sided}, "pbrMetallicRoughness": {{"metallicFactor": 0.0}}}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1, "material": 0}}]}}],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-0.5, -0.5, 0], "max": [0.5, 0.5, 0]}},
+    {{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}}],
+  "bufferViews": [{{"buffer": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 12}}],
+  "buffers": [{{"byteLength": 60, "uri": "data:application/octet-stream;base64,{}"}}]}}"#,
+        common::base64(&bytes)
+    );
+    write(dir, &format!("quad_{double_sided}.gltf"), &json)
+}
+
+#[test]
+fn single_sided_materials_hide_their_back_but_still_cast_shadows() {
+    use wavetrace::render::trace::{intersect, occluded};
+    let dir = scratch("sided");
+    for double_sided in [false, true] {
+        let mut scene = load_scene(&quad_gltf(&dir, double_sided)).unwrap();
+        let rs = wavetrace::systems::run_frame_systems(&mut scene).render;
+        let at = |x: f64, y: f64, z: f64| {
+            glam::Vec3A::from((glam::DVec3::new(x, y, z) - rs.origin).as_vec3())
+        };
+        // From the front (+z, looking -z) the quad is always hit.
+        let front = intersect(&rs, at(0.1, 0.1, 2.0), glam::Vec3A::NEG_Z, f32::INFINITY);
+        assert!(front.is_hit());
+        // From behind, a camera, reflection or refraction ray sees it only
+        // when it is double-sided...
+        let back = intersect(&rs, at(0.1, 0.1, -2.0), glam::Vec3A::Z, f32::INFINITY);
+        assert_eq!(back.is_hit(), double_sided, "double-sided {double_sided}");
+        // ...but it blocks shadow rays from either side.
+        assert!(occluded(&rs, at(0.1, 0.1, -2.0), glam::Vec3A::Z, 4.0));
+        assert!(occluded(&rs, at(0.1, 0.1, 2.0), glam::Vec3A::NEG_Z, 4.0));
+    }
+}
+
+/// Albedo luminance of TextureTransformTest's panel (in the plane z = 0)
+/// at world point (x, y), seen from the front; `None` where the ray meets
+/// something else first (a marker quad at z = 0.01) or nothing.
 fn panel_albedo(scene: &mut wavetrace::Scene, x: f64, y: f64) -> Option<f32> {
     use wavetrace::render::surface::{albedo, surface};
     let rs = wavetrace::systems::run_frame_systems(scene).render;
-    let p = (glam::DVec3::new(x, y, -1.0) - rs.origin).as_vec3();
+    let p = (glam::DVec3::new(x, y, 1.0) - rs.origin).as_vec3();
     let o = glam::Vec3A::from(p);
-    let d = glam::Vec3A::Z;
+    let d = glam::Vec3A::NEG_Z;
     let hit = wavetrace::render::trace::intersect(&rs, o, d, f32::INFINITY);
     if !hit.is_hit() || (hit.t - 1.0).abs() > 1e-3 {
         return None;

@@ -43,6 +43,12 @@ pub struct Material {
     pub ior: f32,
     pub fresnel: bool,
     pub emission: Vec3,
+    /// Whether the back side is seen. A single-sided surface (a glTF
+    /// material without `doubleSided`) is invisible from behind to camera,
+    /// reflection and refraction rays, unless it transmits (a dielectric's
+    /// back side is where refracted light leaves it); it still casts
+    /// shadows from both sides.
+    pub double_sided: bool,
 }
 
 impl Default for Material {
@@ -60,6 +66,7 @@ impl Default for Material {
             ior: 1.5,
             fresnel: false,
             emission: Vec3::ZERO,
+            double_sided: true,
         }
     }
 }
@@ -73,6 +80,10 @@ impl Material {
     }
     pub fn transmits(&self) -> bool {
         self.transmit != Vec3::ZERO
+    }
+    /// Whether rays other than shadow rays ignore the back side.
+    pub fn culls_back_faces(&self) -> bool {
+        !self.double_sided && !self.transmits()
     }
     /// Whether lights shade this surface at all (Lambert or highlight).
     pub fn is_lit(&self) -> bool {

@@ -58,6 +58,9 @@ pub struct Instance {
     pub materials: u32,
     /// How many slots it has (at least 1).
     pub material_count: u32,
+    /// Whether some slot's material decides per triangle hit whether the
+    /// hit counts (back-face culling); without it every hit counts.
+    pub filtered: bool,
 }
 
 /// Camera basis for CONVENTIONS' ray formula, scaled by the field of view:

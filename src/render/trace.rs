@@ -160,6 +160,20 @@ pub fn node_hits(node: &CwBvhNode, ray: &BoxRay, oct_inv4: u32) -> u32 {
 /// Closest triangle of `blas` along a local ray, or `None`.
 #[inline]
 pub fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
+    blas_closest_by(blas, o, d, t_max, |_, _| true)
+}
+
+/// [`blas_closest`] counting only the hits `accept(primitive, front)`
+/// allows; `front` is whether the ray meets the triangle's
+/// counter-clockwise side.
+#[inline(always)]
+fn blas_closest_by(
+    blas: &Blas,
+    o: Vec3A,
+    d: Vec3A,
+    t_max: f32,
+    accept: impl Fn(u32, bool) -> bool,
+) -> Option<(f32, u32, f32, f32)> {
     let mut ray = BoxRay::new(o, d, t_max);
     let mut best = None;
     let mut state = blas.bvh.new_traversal(ray.dir);
@@ -171,13 +185,28 @@ pub fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32,
         node_hits(node, &ray, state.oct_inv4),
         {
             let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
-            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, ray.t_max) {
+            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, ray.t_max)
+                && accept(state.primitive_id, d.dot((p1 - p0).cross(p2 - p0)) <= 0.0)
+            {
                 ray.t_max = h.t;
                 best = Some((h.t, state.primitive_id, h.b1, h.b2));
             }
         }
     );
     best
+}
+
+/// Whether a hit on triangle `prim` of mesh instance `inst` counts for a
+/// camera, reflection or refraction ray: not on the back of a single-sided
+/// material.
+#[inline]
+fn seen(scene: &RenderScene, inst: &Instance, blas: &Blas, prim: u32, front: bool) -> bool {
+    if front {
+        return true;
+    }
+    let slot = blas.slots.as_ref().map_or(0, |s| s[prim as usize]);
+    let m = scene.material_slots[(inst.materials + slot.min(inst.material_count - 1)) as usize];
+    !scene.materials[m as usize].culls_back_faces()
 }
 
 /// Whether any triangle of `blas` is hit before `t_max`.
@@ -225,7 +254,16 @@ fn intersect_instance(
             intersect::quad(ol, dl, half_x, half_z, tl_max).map(|t| (t, 0, 0.0, 0.0))
         }
         InstanceShape::Plane => intersect::plane(ol, dl, tl_max).map(|t| (t, 0, 0.0, 0.0)),
-        InstanceShape::Mesh(m) => blas_closest(&scene.meshes[m as usize], ol, dl, tl_max),
+        InstanceShape::Mesh(m) => {
+            let blas = &scene.meshes[m as usize];
+            if inst.filtered {
+                blas_closest_by(blas, ol, dl, tl_max, |prim, front| {
+                    seen(scene, inst, blas, prim, front)
+                })
+            } else {
+                blas_closest(blas, ol, dl, tl_max)
+            }
+        }
     };
     local
         .map(|(t, p, u, v)| (t + dt, p, u, v))

@@ -56,6 +56,7 @@ impl Importer<'_> {
                 specular: 0.0,
                 reflect: Vec3::ZERO,
                 emission: base,
+                double_sided: gm.double_sided(),
                 ..Material::default()
             });
         }
@@ -78,6 +79,7 @@ impl Importer<'_> {
             ior,
             fresnel: transmission > 0.0,
             emission,
+            double_sided: gm.double_sided(),
         })
     }
 

@@ -138,6 +138,7 @@ impl Validator<'_> {
                 Some(c) => self.colour(l, "emission", c)?,
                 None => Vec3::ZERO,
             },
+            double_sided: true,
         })
     }
 
