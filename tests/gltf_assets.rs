@@ -338,6 +338,17 @@ fn texture_settings_test_hides_the_back_of_its_single_sided_quad() {
 /// A glTF file of one unit quad in z = 0 whose counter-clockwise (front)
 /// side faces +z, white, single- or double-sided.
 fn quad_gltf(dir: &Path, double_sided: bool) -> PathBuf {
+    quad_gltf_with(
+        dir,
+        &format!("sided_{double_sided}"),
+        &format!(
+            r#"{{"doubleSided": {double_sided}, "pbrMetallicRoughness": {{"metallicFactor": 0.0}}}}"#
+        ),
+    )
+}
+
+/// [`quad_gltf`] with the material `material` (glTF JSON), saved as `name`.
+fn quad_gltf_with(dir: &Path, name: &str, material: &str) -> PathBuf {
     let floats: [f32; 12] = [
         -0.5, -0.5, 0.0, 0.5, -0.5, 0.0, 0.5, 0.5, 0.0, -0.5, 0.5, 0.0,
     ];
@@ -346,7 +357,7 @@ fn quad_gltf(dir: &Path, double_sided: bool) -> PathBuf {
     let json = format!(
         r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
   "nodes": [{{"mesh": 0}}],
-  "materials": [{{"doubleSided": {double_sided}, "pbrMetallicRoughness": {{"metallicFactor": 0.0}}}}],
+  "materials": [{material}],
   "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1, "material": 0}}]}}],
   "accessors": [
     {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-0.5, -0.5, 0], "max": [0.5, 0.5, 0]}},
@@ -355,7 +366,7 @@ fn quad_gltf(dir: &Path, double_sided: bool) -> PathBuf {
   "buffers": [{{"byteLength": 60, "uri": "data:application/octet-stream;base64,{}"}}]}}"#,
         common::base64(&bytes)
     );
-    write(dir, &format!("quad_{double_sided}.gltf"), &json)
+    write(dir, &format!("quad_{name}.gltf"), &json)
 }
 
 #[test]
@@ -455,4 +466,67 @@ fn texture_transform_test_arrows_point_at_their_green_markers() {
     );
     let all = arrow_near(&mut scene, (1.1 - 0.07, -0.55 - 0.25), 0.2);
     assert!(all > 5, "all: {all} dark samples near the green marker");
+}
+
+#[test]
+fn alpha_masks_cut_holes_for_every_ray() {
+    use wavetrace::render::trace::{intersect, occluded};
+    let dir = scratch("mask");
+    // Base colour alpha 0.3 against cutoffs on either side of it.
+    for (cutoff, solid) in [(0.5, false), (0.2, true)] {
+        let material = format!(
+            r#"{{"alphaMode": "MASK", "alphaCutoff": {cutoff}, "doubleSided": true,
+                "pbrMetallicRoughness": {{"baseColorFactor": [1, 1, 1, 0.3], "metallicFactor": 0.0}}}}"#
+        );
+        let mut scene =
+            load_scene(&quad_gltf_with(&dir, &format!("mask{cutoff}"), &material)).unwrap();
+        let rs = wavetrace::systems::run_frame_systems(&mut scene).render;
+        let at = |x: f64, y: f64, z: f64| {
+            glam::Vec3A::from((glam::DVec3::new(x, y, z) - rs.origin).as_vec3())
+        };
+        let camera = intersect(&rs, at(0.1, 0.1, 2.0), glam::Vec3A::NEG_Z, f32::INFINITY);
+        assert_eq!(camera.is_hit(), solid, "cutoff {cutoff}: camera ray");
+        let shadow = occluded(&rs, at(0.1, 0.1, -2.0), glam::Vec3A::Z, 4.0);
+        assert_eq!(shadow, solid, "cutoff {cutoff}: shadow ray");
+    }
+}
+
+#[test]
+fn alpha_blend_lets_one_minus_alpha_through_unbent() {
+    let dir = scratch("blend");
+    // The same lit quad (its default key light, ambient 0.1) opaque and
+    // blended at alpha 0.25, framed identically (alpha does not move the
+    // framing); background radiance 0.3.
+    let opaque = r#"{"pbrMetallicRoughness": {"metallicFactor": 0.0}}"#;
+    let blend = r#"{"alphaMode": "BLEND", "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 0.25], "metallicFactor": 0.0}}"#;
+    let centre = |name: &str, material: &str| {
+        let mut scene = load_scene(&quad_gltf_with(&dir, name, material)).unwrap();
+        scene.settings.width = 33;
+        scene.settings.height = 33;
+        let frame = render_scene(&mut scene, &|_| {});
+        (frame.film.get(16, 16), frame.stats)
+    };
+    let (lit, _) = centre("opaque", opaque);
+    let (mixed, stats) = centre("blend", blend);
+    let want = 0.25 * lit + Vec3::splat(0.75 * 0.3);
+    assert!(lit.x > 0.35, "the opaque quad is lit: {lit}");
+    assert!(
+        (mixed - want).abs().max_element() < 1e-5,
+        "{mixed} against 0.25 x {lit} + 0.75 x background = {want}"
+    );
+    // The continuation rays are traced in the refraction wave.
+    assert!(stats.refraction_rays > 0);
+}
+
+#[test]
+fn alpha_blend_mode_test_shows_no_red_crosses() {
+    let Some(dir) = assets() else { return };
+    let frame = render_small(
+        &dir.join("AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb"),
+        640,
+        480,
+    );
+    let red = |c: Vec3| c.x > 0.3 && c.y < 0.3 * c.x && c.z < 0.3 * c.x;
+    let crosses = frame.film.pixels.iter().filter(|c| red(**c)).count();
+    assert!(crosses <= 3, "{crosses} red pixels: an alpha mode is wrong");
 }

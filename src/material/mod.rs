@@ -21,6 +21,20 @@ pub enum Albedo {
     },
 }
 
+/// How a surface's alpha (glTF's baseColor alpha) is used.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AlphaMode {
+    /// Alpha is ignored.
+    Opaque,
+    /// Where alpha is below the cutoff there is no surface, for every ray.
+    Mask { cutoff: f32 },
+    /// The surface covers `alpha` of what it is in front of: it shades
+    /// with weight alpha and lets 1 - alpha of the light behind through,
+    /// unbent. Shadow rays are still blocked (every surface is opaque to
+    /// them, CONVENTIONS.md).
+    Blend,
+}
+
 /// Whitted material weights (CONVENTIONS.md, "The Whitted model").
 #[derive(Clone, Debug)]
 pub struct Material {
@@ -49,6 +63,10 @@ pub struct Material {
     /// back side is where refracted light leaves it); it still casts
     /// shadows from both sides.
     pub double_sided: bool,
+    /// Alpha factor (glTF baseColorFactor's alpha), times the albedo
+    /// texture's alpha and the vertex alpha.
+    pub alpha: f32,
+    pub alpha_mode: AlphaMode,
 }
 
 impl Default for Material {
@@ -67,6 +85,8 @@ impl Default for Material {
             fresnel: false,
             emission: Vec3::ZERO,
             double_sided: true,
+            alpha: 1.0,
+            alpha_mode: AlphaMode::Opaque,
         }
     }
 }
@@ -80,6 +100,11 @@ impl Material {
     }
     pub fn transmits(&self) -> bool {
         self.transmit != Vec3::ZERO
+    }
+    /// Whether some hits on this material do not count (alpha below its
+    /// cutoff), for every ray.
+    pub fn masks(&self) -> bool {
+        matches!(self.alpha_mode, AlphaMode::Mask { .. })
     }
     /// Whether rays other than shadow rays ignore the back side.
     pub fn culls_back_faces(&self) -> bool {

@@ -19,6 +19,8 @@ pub struct Texture {
     pub width: u32,
     pub height: u32,
     pub texels: Arc<[Vec3]>,
+    /// Linear alpha per texel, when the image has an alpha channel.
+    pub alpha: Option<Arc<[f32]>>,
     pub wrap_s: Wrap,
     pub wrap_t: Wrap,
 }
@@ -41,6 +43,25 @@ impl Texture {
         if !uv.is_finite() {
             return Vec3::ZERO;
         }
+        self.bilinear(uv, |i| self.texels[i], Vec3::lerp)
+    }
+
+    /// Bilinear alpha at `uv`; 1 for an image without alpha.
+    pub fn sample_alpha(&self, uv: Vec2) -> f32 {
+        match &self.alpha {
+            None => 1.0,
+            Some(_) if !uv.is_finite() => 0.0,
+            Some(a) => self.bilinear(uv, |i| a[i], |p, q, t| p + (q - p) * t),
+        }
+    }
+
+    #[inline]
+    fn bilinear<T: Copy>(
+        &self,
+        uv: Vec2,
+        texel: impl Fn(usize) -> T,
+        lerp: impl Fn(T, T, f32) -> T,
+    ) -> T {
         let x = uv.x * self.width as f32 - 0.5;
         let y = uv.y * self.height as f32 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
@@ -49,11 +70,11 @@ impl Texture {
         let at = |i: i64, j: i64| {
             let u = Self::wrap(i, self.width, self.wrap_s);
             let v = Self::wrap(j, self.height, self.wrap_t);
-            self.texels[v * self.width as usize + u]
+            texel(v * self.width as usize + u)
         };
-        let top = at(x0, y0).lerp(at(x0 + 1, y0), fx);
-        let bottom = at(x0, y0 + 1).lerp(at(x0 + 1, y0 + 1), fx);
-        top.lerp(bottom, fy)
+        let top = lerp(at(x0, y0), at(x0 + 1, y0), fx);
+        let bottom = lerp(at(x0, y0 + 1), at(x0 + 1, y0 + 1), fx);
+        lerp(top, bottom, fy)
     }
 }
 
@@ -89,13 +110,23 @@ impl TextureRef {
 
     #[inline]
     pub fn sample(&self, uvs: &[Vec2; 2]) -> Vec3 {
+        self.texture.sample(self.texcoords(uvs))
+    }
+
+    #[inline]
+    pub fn sample_alpha(&self, uvs: &[Vec2; 2]) -> f32 {
+        self.texture.sample_alpha(self.texcoords(uvs))
+    }
+
+    /// The texture's coordinates at a point with UV sets `uvs`.
+    #[inline]
+    fn texcoords(&self, uvs: &[Vec2; 2]) -> Vec2 {
         let uv = uvs[(self.texcoord as usize).min(1)];
         let m = &self.transform;
-        let t = Vec2::new(
+        Vec2::new(
             m[0] * uv.x + m[1] * uv.y + m[2],
             m[3] * uv.x + m[4] * uv.y + m[5],
-        );
-        self.texture.sample(t)
+        )
     }
 }
 
@@ -109,6 +140,7 @@ mod tests {
             width: 2,
             height: 2,
             texels: vec![Vec3::ZERO, Vec3::ONE, Vec3::ONE, Vec3::ZERO].into(),
+            alpha: Some(vec![0.0, 1.0, 0.5, 0.25].into()),
             wrap_s: Wrap::Repeat,
             wrap_t: Wrap::ClampToEdge,
         }
@@ -129,6 +161,12 @@ mod tests {
         assert_eq!(t.sample(Vec2::new(1.25, 0.25)), Vec3::ZERO);
         // Clamp in t: far below the image stays on the last row.
         assert_eq!(t.sample(Vec2::new(0.25, 7.0)), Vec3::ONE);
+        // Alpha filters the same way: texel centres, then halfway between
+        // 0 and 1 along the top row, and (0.5 + 0.25) / 2 along the bottom.
+        assert_eq!(t.sample_alpha(Vec2::new(0.25, 0.25)), 0.0);
+        assert_eq!(t.sample_alpha(Vec2::new(0.75, 0.75)), 0.25);
+        assert!((t.sample_alpha(Vec2::new(0.5, 0.25)) - 0.5).abs() < 1e-6);
+        assert!((t.sample_alpha(Vec2::new(0.5, 0.75)) - 0.375).abs() < 1e-6);
     }
 
     #[test]

@@ -41,7 +41,11 @@ pub fn radiance(
             l += q.contribution;
         }
     }
-    for (ray, refracted) in [(shaded.reflected, false), (shaded.refracted, true)] {
+    for (ray, refracted) in [
+        (shaded.reflected, false),
+        (shaded.refracted, true),
+        (shaded.passed, true),
+    ] {
         let Some(ray) = ray else { continue };
         let Some(w) = rules.admit(&ray, depth, weight, stats) else {
             continue;

@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 
-use glam::{Affine3A, DVec3, Mat3A, Vec2, Vec3, Vec3A};
+use glam::{Affine3A, DVec3, Mat3A, Vec2, Vec3, Vec3A, Vec4};
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::CwBvh;
 
@@ -25,8 +25,8 @@ pub struct Blas {
     pub normals: Option<Vec<[Vec3A; 3]>>,
     /// Texture coordinates, sets 0 and 1, in the same order.
     pub uvs: [Option<Vec<[Vec2; 3]>>; 2],
-    /// Vertex colours in the same order.
-    pub colors: Option<Vec<[Vec3; 3]>>,
+    /// Vertex colours (RGB and alpha) in the same order.
+    pub colors: Option<Vec<[Vec4; 3]>>,
     /// Material slot per triangle in the same order (`None`: all slot 0).
     pub slots: Option<Vec<u32>>,
     pub bounds: Aabb,
@@ -59,7 +59,8 @@ pub struct Instance {
     /// How many slots it has (at least 1).
     pub material_count: u32,
     /// Whether some slot's material decides per triangle hit whether the
-    /// hit counts (back-face culling); without it every hit counts.
+    /// hit counts (back-face culling, alpha masks); without it every hit
+    /// counts.
     pub filtered: bool,
 }
 

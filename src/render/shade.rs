@@ -14,9 +14,10 @@ use glam::{Vec3, Vec3A};
 
 use super::scene::{RenderLight, RenderScene};
 use super::stats::RenderStats;
-use super::surface::{Surface, albedo};
+use super::surface::{Surface, albedo, alpha};
 use crate::geom::offset::offset_ray_origin;
 use crate::geom::optics::{fresnel_dielectric, reflect, refract};
+use crate::material::AlphaMode;
 use crate::settings::RenderSettings;
 
 /// A shadow query: if `origin + t dir` is unoccluded for `t < t_max`, the
@@ -86,6 +87,9 @@ pub struct Shaded {
     pub local: Vec3,
     pub reflected: Option<Secondary>,
     pub refracted: Option<Secondary>,
+    /// Through a blended surface: the unbent continuation of the ray, with
+    /// weight 1 - alpha (traced in the refraction wave).
+    pub passed: Option<Secondary>,
 }
 
 /// Relative shortening of a shadow ray towards a point light, so it stops
@@ -108,6 +112,11 @@ pub fn shade(
     // Normals facing the side the ray arrived from (two-sided shading).
     let (ng, ns) = if front { (s.ng, s.ns) } else { (-s.ng, -s.ns) };
 
+    // A blended surface covers `coverage` of the ray; the rest passes.
+    let coverage = match m.alpha_mode {
+        AlphaMode::Blend => alpha(m, &s.uv, s.alpha).clamp(0.0, 1.0),
+        _ => 1.0,
+    };
     let mut local = match &m.emission_texture {
         Some(t) if m.emits() => m.emission * t.sample(&s.uv),
         _ => m.emission,
@@ -121,6 +130,9 @@ pub fn shade(
     };
     if m.ambient > 0.0 {
         local += m.ambient * base * scene.ambient_light;
+    }
+    if coverage < 1.0 {
+        local *= coverage;
     }
 
     if lit {
@@ -168,6 +180,9 @@ pub fn shade(
                 let h = (wi - d).normalize();
                 contribution += m.specular * ns.dot(h).max(0.0).powf(m.shininess) * e;
             }
+            if coverage < 1.0 {
+                contribution *= coverage;
+            }
             if contribution.max_element() <= 0.0 {
                 stats.shadow_skipped_dark += 1;
                 continue;
@@ -206,6 +221,10 @@ pub fn shade(
             kt *= 1.0 - f;
         }
     }
+    if coverage < 1.0 {
+        kr *= coverage;
+        kt *= coverage;
+    }
     let reflected = (kr != Vec3::ZERO).then(|| {
         let r = reflect(d, ns);
         Secondary {
@@ -221,9 +240,15 @@ pub fn shade(
             dir: t,
             weight: kt,
         });
+    let passed = (coverage < 1.0).then(|| Secondary {
+        origin: offset_ray_origin(s.p, s.p_err, s.ng, d),
+        dir: d,
+        weight: Vec3::splat(1.0 - coverage),
+    });
     Shaded {
         local,
         reflected,
         refracted,
+        passed,
     }
 }

@@ -2,9 +2,9 @@
 //! vertex colour and material of a hit, from the ray and what the
 //! intersection found; and the albedo there.
 
-use glam::{Vec2, Vec3, Vec3A};
+use glam::{Vec2, Vec3, Vec3A, Vec4};
 
-use super::scene::{InstanceShape, RenderScene};
+use super::scene::{Blas, InstanceShape, RenderScene};
 use super::trace::Hit;
 use crate::geom::float::gamma;
 use crate::geom::offset::{transform_point_with_error, transform_ray};
@@ -26,6 +26,8 @@ pub struct Surface {
     pub uv: [Vec2; 2],
     /// Vertex colour (white where the mesh has none).
     pub color: Vec3,
+    /// Vertex alpha (1 where the mesh has none).
+    pub alpha: f32,
 }
 
 /// Reconstructs the surface point of `hit` for the ray `o + t d`.
@@ -36,6 +38,7 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
     let mut slot = 0;
     let mut uv = [Vec2::ZERO; 2];
     let mut color = Vec3::ONE;
+    let mut alpha = 1.0;
     let (pl, err_l, ngl, nsl) = match inst.shape {
         InstanceShape::Sphere { radius } => {
             let p = ol + tl * dl;
@@ -58,15 +61,11 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
             let err = gamma(7) * ((b0 * p0).abs() + (b1 * p1).abs() + (b2 * p2).abs());
             let ng = (p1 - p0).cross(p2 - p0);
             let prim = hit.prim as usize;
-            for (set, uvs) in uv.iter_mut().zip(&blas.uvs) {
-                if let Some(t) = uvs {
-                    let [a, b, c] = t[prim];
-                    *set = b0 * a + b1 * b + b2 * c;
-                }
-            }
-            if let Some(c) = &blas.colors {
-                let [a, b, cc] = c[prim];
-                color = b0 * a + b1 * b + b2 * cc;
+            let attributes = triangle_attributes(blas, hit.prim, b1, b2);
+            uv = attributes.uv;
+            if let Some(rgba) = attributes.color {
+                color = rgba.truncate();
+                alpha = rgba.w;
             }
             if let Some(s) = &blas.slots {
                 slot = s[prim];
@@ -104,7 +103,48 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
             [(inst.materials + slot.min(inst.material_count - 1)) as usize],
         uv,
         color,
+        alpha,
     }
+}
+
+/// Texture coordinates and vertex colour of a mesh's triangle at
+/// barycentrics `(b1, b2)`.
+pub struct TriangleAttributes {
+    /// Sets 0 and 1 (zero where the mesh has none).
+    pub uv: [Vec2; 2],
+    /// RGB and alpha, where the mesh has vertex colours.
+    pub color: Option<Vec4>,
+}
+
+/// Interpolates triangle `prim`'s vertex attributes at `(b1, b2)`.
+#[inline]
+pub fn triangle_attributes(blas: &Blas, prim: u32, b1: f32, b2: f32) -> TriangleAttributes {
+    let b0 = 1.0 - b1 - b2;
+    let prim = prim as usize;
+    let mut uv = [Vec2::ZERO; 2];
+    for (set, uvs) in uv.iter_mut().zip(&blas.uvs) {
+        if let Some(t) = uvs {
+            let [a, b, c] = t[prim];
+            *set = b0 * a + b1 * b + b2 * c;
+        }
+    }
+    let color = blas.colors.as_ref().map(|c| {
+        let [a, b, cc] = c[prim];
+        b0 * a + b1 * b + b2 * cc
+    });
+    TriangleAttributes { uv, color }
+}
+
+/// The material's alpha at a point with UV sets `uv` and vertex alpha
+/// `vertex_alpha`: its factor times its albedo texture's alpha and the
+/// vertex alpha (glTF's base colour alpha).
+#[inline]
+pub fn alpha(m: &Material, uv: &[Vec2; 2], vertex_alpha: f32) -> f32 {
+    let mut a = m.alpha * vertex_alpha;
+    if let Some(t) = &m.albedo_texture {
+        a *= t.sample_alpha(uv);
+    }
+    a
 }
 
 /// The material's albedo at a surface point: its colour or checker, times

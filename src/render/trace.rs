@@ -7,9 +7,11 @@ use obvhs::cwbvh::node::{CwBvhNode, extract_byte64};
 use obvhs::traverse;
 
 use super::scene::{Blas, Instance, InstanceShape, RenderScene};
+use super::surface::{alpha, triangle_attributes};
 use crate::geom::float::gamma;
 use crate::geom::intersect;
 use crate::geom::offset::transform_ray;
+use crate::material::AlphaMode;
 
 /// A closest hit. `instance == NO_HIT` is a miss.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,19 +162,28 @@ pub fn node_hits(node: &CwBvhNode, ray: &BoxRay, oct_inv4: u32) -> u32 {
 /// Closest triangle of `blas` along a local ray, or `None`.
 #[inline]
 pub fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
-    blas_closest_by(blas, o, d, t_max, |_, _| true)
+    blas_closest_by(blas, o, d, t_max, |_| true)
 }
 
-/// [`blas_closest`] counting only the hits `accept(primitive, front)`
-/// allows; `front` is whether the ray meets the triangle's
-/// counter-clockwise side.
+/// A triangle hit, for deciding whether it counts.
+#[derive(Clone, Copy, Debug)]
+pub struct TriangleHit {
+    pub prim: u32,
+    /// Whether the ray meets the triangle's counter-clockwise side.
+    pub front: bool,
+    /// Barycentric weights of vertices 1 and 2.
+    pub b1: f32,
+    pub b2: f32,
+}
+
+/// [`blas_closest`] counting only the hits `accept` allows.
 #[inline(always)]
 fn blas_closest_by(
     blas: &Blas,
     o: Vec3A,
     d: Vec3A,
     t_max: f32,
-    accept: impl Fn(u32, bool) -> bool,
+    accept: impl Fn(TriangleHit) -> bool,
 ) -> Option<(f32, u32, f32, f32)> {
     let mut ray = BoxRay::new(o, d, t_max);
     let mut best = None;
@@ -186,7 +197,12 @@ fn blas_closest_by(
         {
             let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
             if let Some(h) = intersect::triangle(o, d, p0, p1, p2, ray.t_max)
-                && accept(state.primitive_id, d.dot((p1 - p0).cross(p2 - p0)) <= 0.0)
+                && accept(TriangleHit {
+                    prim: state.primitive_id,
+                    front: d.dot((p1 - p0).cross(p2 - p0)) <= 0.0,
+                    b1: h.b1,
+                    b2: h.b2,
+                })
             {
                 ray.t_max = h.t;
                 best = Some((h.t, state.primitive_id, h.b1, h.b2));
@@ -196,22 +212,41 @@ fn blas_closest_by(
     best
 }
 
-/// Whether a hit on triangle `prim` of mesh instance `inst` counts for a
-/// camera, reflection or refraction ray: not on the back of a single-sided
-/// material.
+/// Whether a hit on a triangle of mesh instance `inst` counts: not on the
+/// back of a single-sided material (`shadow` rays see both sides), and not
+/// where a masked material's alpha is below its cutoff (for every ray).
 #[inline]
-fn seen(scene: &RenderScene, inst: &Instance, blas: &Blas, prim: u32, front: bool) -> bool {
-    if front {
-        return true;
-    }
-    let slot = blas.slots.as_ref().map_or(0, |s| s[prim as usize]);
+fn counts(scene: &RenderScene, inst: &Instance, blas: &Blas, h: TriangleHit, shadow: bool) -> bool {
+    let slot = blas.slots.as_ref().map_or(0, |s| s[h.prim as usize]);
     let m = scene.material_slots[(inst.materials + slot.min(inst.material_count - 1)) as usize];
-    !scene.materials[m as usize].culls_back_faces()
+    let m = &scene.materials[m as usize];
+    if !shadow && !h.front && m.culls_back_faces() {
+        return false;
+    }
+    match m.alpha_mode {
+        AlphaMode::Mask { cutoff } => {
+            let a = triangle_attributes(blas, h.prim, h.b1, h.b2);
+            alpha(m, &a.uv, a.color.map_or(1.0, |c| c.w)) >= cutoff
+        }
+        _ => true,
+    }
 }
 
 /// Whether any triangle of `blas` is hit before `t_max`.
 #[inline]
 pub fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+    blas_any_by(blas, o, d, t_max, |_| true)
+}
+
+/// [`blas_any`] counting only the hits `accept` allows.
+#[inline(always)]
+fn blas_any_by(
+    blas: &Blas,
+    o: Vec3A,
+    d: Vec3A,
+    t_max: f32,
+    accept: impl Fn(TriangleHit) -> bool,
+) -> bool {
     let ray = BoxRay::new(o, d, t_max);
     let mut state = blas.bvh.new_traversal(ray.dir);
     let mut node;
@@ -224,7 +259,14 @@ pub fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
             node_hits(node, &ray, state.oct_inv4),
             {
                 let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
-                if intersect::triangle(o, d, p0, p1, p2, t_max).is_some() {
+                if let Some(h) = intersect::triangle(o, d, p0, p1, p2, t_max)
+                    && accept(TriangleHit {
+                        prim: state.primitive_id,
+                        front: true,
+                        b1: h.b1,
+                        b2: h.b2,
+                    })
+                {
                     hit = true;
                     break 'search;
                 }
@@ -257,8 +299,8 @@ fn intersect_instance(
         InstanceShape::Mesh(m) => {
             let blas = &scene.meshes[m as usize];
             if inst.filtered {
-                blas_closest_by(blas, ol, dl, tl_max, |prim, front| {
-                    seen(scene, inst, blas, prim, front)
+                blas_closest_by(blas, ol, dl, tl_max, |h| {
+                    counts(scene, inst, blas, h, false)
                 })
             } else {
                 blas_closest(blas, ol, dl, tl_max)
@@ -275,7 +317,14 @@ fn occludes_instance(scene: &RenderScene, inst: &Instance, o: Vec3A, d: Vec3A, t
     match inst.shape {
         InstanceShape::Mesh(m) => {
             let (ol, dl, dt) = transform_ray(&inst.to_local, o, d);
-            blas_any(&scene.meshes[m as usize], ol, dl, t_max - dt)
+            let blas = &scene.meshes[m as usize];
+            if inst.filtered {
+                blas_any_by(blas, ol, dl, t_max - dt, |h| {
+                    counts(scene, inst, blas, h, true)
+                })
+            } else {
+                blas_any(blas, ol, dl, t_max - dt)
+            }
         }
         _ => intersect_instance(scene, inst, o, d, t_max).is_some(),
     }

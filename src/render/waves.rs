@@ -217,6 +217,7 @@ impl<'a> Stages<'a> {
             for (ray, kind) in [
                 (shaded.reflected, RayKind::Reflection),
                 (shaded.refracted, RayKind::Refraction),
+                (shaded.passed, RayKind::Refraction),
             ] {
                 let Some(ray) = ray else { continue };
                 if let Some(w) = self.rules.admit(&ray, depth as u32, weight, self.stats) {

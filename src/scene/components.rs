@@ -2,7 +2,7 @@
 //! the origin keeps its precision until extraction re-centres it on the
 //! camera.
 
-use glam::{DAffine3, DQuat, DVec3, Vec2, Vec3};
+use glam::{DAffine3, DQuat, DVec3, Vec2, Vec3, Vec4};
 
 use hecs::Entity;
 
@@ -67,8 +67,9 @@ pub struct MeshGeometry {
     pub indices: Vec<[u32; 3]>,
     /// Per-vertex texture coordinates, sets 0 and 1 (TEXCOORD_0/1).
     pub uvs: [Option<Vec<Vec2>>; 2],
-    /// Per-vertex colours (COLOR_0, linear RGB), multiplying albedo.
-    pub colors: Option<Vec<Vec3>>,
+    /// Per-vertex colours (COLOR_0, linear RGB and alpha), multiplying
+    /// albedo and its alpha.
+    pub colors: Option<Vec<Vec4>>,
     /// Per-triangle material slot (index into the instance's
     /// `MaterialSlots`); `None` means slot 0 for every triangle.
     pub slots: Option<Vec<u32>>,

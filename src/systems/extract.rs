@@ -105,9 +105,9 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: &FramePlan, origin: DVec3
             normal_to_world,
             materials: first,
             material_count,
-            filtered: material_slots[first as usize..]
-                .iter()
-                .any(|&m| materials[m as usize].culls_back_faces()),
+            filtered: material_slots[first as usize..].iter().any(|&m| {
+                materials[m as usize].culls_back_faces() || materials[m as usize].masks()
+            }),
         });
     }
 

@@ -8,11 +8,11 @@ use glam::Vec3;
 use hecs::{Entity, World};
 
 use super::read::resolve_uri;
-use super::{Importer, err};
+use super::{Image, Importer, err};
 use crate::color::srgb_decode;
 use crate::error::Result;
 use crate::material::texture::{Texture, TextureRef, Wrap};
-use crate::material::{Albedo, Material};
+use crate::material::{Albedo, AlphaMode, Material};
 use crate::scene::components::Name;
 
 impl Importer<'_> {
@@ -33,7 +33,15 @@ impl Importer<'_> {
     /// The glTF metallic-roughness to Whitted mapping of the README.
     fn convert_material(&mut self, gm: &gltf::Material) -> Result<Material> {
         let pbr = gm.pbr_metallic_roughness();
-        let [r, g, b, _] = pbr.base_color_factor();
+        let [r, g, b, base_alpha] = pbr.base_color_factor();
+        let alpha_mode = match gm.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => AlphaMode::Opaque,
+            gltf::material::AlphaMode::Mask => AlphaMode::Mask {
+                cutoff: gm.alpha_cutoff().unwrap_or(0.5),
+            },
+            gltf::material::AlphaMode::Blend => AlphaMode::Blend,
+        };
+        let base_alpha = base_alpha.clamp(0.0, 1.0);
         let base = Vec3::new(r, g, b);
         let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
         let roughness = pbr.roughness_factor().clamp(0.0, 1.0);
@@ -57,6 +65,8 @@ impl Importer<'_> {
                 reflect: Vec3::ZERO,
                 emission: base,
                 double_sided: gm.double_sided(),
+                alpha: base_alpha,
+                alpha_mode,
                 ..Material::default()
             });
         }
@@ -80,6 +90,8 @@ impl Importer<'_> {
             fresnel: transmission > 0.0,
             emission,
             double_sided: gm.double_sided(),
+            alpha: base_alpha,
+            alpha_mode,
         })
     }
 
@@ -92,7 +104,7 @@ impl Importer<'_> {
         let texture = info.texture();
         let (tex_coord, transform) = (info.tex_coord(), info.texture_transform());
         let image = texture.source();
-        let (width, height, texels) = self.image(&image)?;
+        let (width, height, texels, alpha) = self.image(&image)?;
         let sampler = texture.sampler();
         let wrap = |m: gltf::texture::WrappingMode| match m {
             gltf::texture::WrappingMode::ClampToEdge => Wrap::ClampToEdge,
@@ -111,6 +123,7 @@ impl Importer<'_> {
                 width,
                 height,
                 texels,
+                alpha,
                 wrap_s: wrap(sampler.wrap_s()),
                 wrap_t: wrap(sampler.wrap_t()),
             }),
@@ -119,8 +132,9 @@ impl Importer<'_> {
         }))
     }
 
-    /// Decodes an image once, sRGB to linear.
-    fn image(&mut self, image: &gltf::Image) -> Result<(u32, u32, Arc<[Vec3]>)> {
+    /// Decodes an image once: colour sRGB to linear, alpha (if the image has
+    /// it) as it is.
+    fn image(&mut self, image: &gltf::Image) -> Result<Image> {
         if let Some(cached) = self.images.get(&image.index()) {
             return Ok(cached.clone());
         }
@@ -142,14 +156,22 @@ impl Importer<'_> {
             }
         };
         let decoded = image::load_from_memory(&bytes)
-            .map_err(|e| err(path, format!("image {}: {e}", image.index())))?
-            .into_rgb8();
+            .map_err(|e| err(path, format!("image {}: {e}", image.index())))?;
+        let alpha: Option<Arc<[f32]>> = decoded.color().has_alpha().then(|| {
+            decoded
+                .to_rgba8()
+                .pixels()
+                .map(|p| p.0[3] as f32 / 255.0)
+                .collect()
+        });
+        let decoded = decoded.into_rgb8();
         let (w, h) = decoded.dimensions();
         let texels: Arc<[Vec3]> = decoded
             .pixels()
             .map(|p| Vec3::from(p.0.map(|c| srgb_decode(c as f32 / 255.0))))
             .collect();
-        self.images.insert(image.index(), (w, h, texels.clone()));
-        Ok((w, h, texels))
+        let out = (w, h, texels, alpha);
+        self.images.insert(image.index(), out.clone());
+        Ok(out)
     }
 }

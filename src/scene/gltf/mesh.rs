@@ -2,7 +2,7 @@
 //! [`MeshGeometry`] (so one BLAS however many nodes use it), with normals,
 //! two UV sets, vertex colours and a material slot per triangle.
 
-use glam::{Vec2, Vec3};
+use glam::{Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 
 use super::{Importer, err};
@@ -127,9 +127,9 @@ impl Importer<'_> {
             match reader.read_colors(0) {
                 Some(it) => {
                     any_colors = true;
-                    colors.extend(it.into_rgb_f32().map(Vec3::from));
+                    colors.extend(it.into_rgba_f32().map(Vec4::from));
                 }
-                None => colors.extend(std::iter::repeat_n(Vec3::ONE, n)),
+                None => colors.extend(std::iter::repeat_n(Vec4::ONE, n)),
             }
             geometry.positions.extend(positions);
             geometry

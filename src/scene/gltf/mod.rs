@@ -134,6 +134,9 @@ pub fn spawn_gltf(
     Ok(importer.out)
 }
 
+/// A decoded image: width, height, linear RGB texels and alpha, if any.
+type Image = (u32, u32, Arc<[Vec3]>, Option<Arc<[f32]>>);
+
 /// One import's state: what has been spawned so far, so each glTF mesh,
 /// material and image is converted once.
 struct Importer<'a> {
@@ -141,7 +144,7 @@ struct Importer<'a> {
     /// glTF mesh index -> (mesh entity, its materials by slot).
     meshes: HashMap<usize, (Entity, Vec<Entity>)>,
     materials: HashMap<Option<usize>, Entity>,
-    images: HashMap<usize, (u32, u32, Arc<[Vec3]>)>,
+    images: HashMap<usize, Image>,
     material_override: Option<Entity>,
     out: Imported,
 }

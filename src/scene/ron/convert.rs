@@ -139,6 +139,7 @@ impl Validator<'_> {
                 None => Vec3::ZERO,
             },
             double_sided: true,
+            ..Material::default()
         })
     }
 
