@@ -530,3 +530,33 @@ fn alpha_blend_mode_test_shows_no_red_crosses() {
     let crosses = frame.film.pixels.iter().filter(|c| red(**c)).count();
     assert!(crosses <= 3, "{crosses} red pixels: an alpha mode is wrong");
 }
+
+#[test]
+fn a_model_on_its_own_is_seen_from_the_front_left_and_lit_over_the_right_shoulder() {
+    let Some(dir) = assets() else { return };
+    let mut scene = load_scene(&dir.join("BoxTextured/glTF/BoxTextured.gltf")).unwrap();
+    let rs = wavetrace::systems::run_frame_systems(&mut scene).render;
+    // The unit box is centred on the origin: the camera (render space's
+    // origin) stands above its front-left, 45 degrees round from the front.
+    let eye = rs.origin;
+    assert!(eye.x < 0.0 && eye.y > 0.0 && eye.z > 0.0, "{eye}");
+    assert!(
+        (eye.x + eye.z).abs() < 1e-9 * eye.length(),
+        "three-quarter view: {eye}"
+    );
+    let [wavetrace::light::Light::Directional { direction, .. }] = rs.lights[..] else {
+        panic!("one key light: {:?}", rs.lights)
+    };
+    let (view, right, up) = (
+        rs.camera.forward,
+        rs.camera.right.normalize(),
+        rs.camera.up.normalize(),
+    );
+    // From behind the viewer, from the right, from above.
+    assert!(direction.dot(view) > 0.0 && direction.dot(right) < 0.0 && direction.dot(up) < 0.0);
+    // So of the two side faces in view, the one on the viewer's right (+z,
+    // the front) gets more light than the one on the left (-x).
+    let lit = |n: glam::Vec3A| (-direction).dot(n).max(0.0);
+    assert!(lit(glam::Vec3A::Z) > lit(glam::Vec3A::NEG_X) + 0.2);
+    assert!(right.dot(glam::Vec3A::Z) > 0.0 && right.dot(glam::Vec3A::NEG_X) < 0.0);
+}

@@ -44,10 +44,10 @@ pub fn needs_aiming(world: &World) -> bool {
 }
 
 /// Aims what [`needs_aiming`], from the world as it is posed now, and
-/// removes the marks: a framing camera in front of the scene's meshes
-/// (+z, glTF's front), a little above and to the right, far enough that
-/// their bounding sphere fills the view; then a key light from above,
-/// behind the viewer's right shoulder.
+/// removes the marks: a framing camera on a three-quarter view of the
+/// scene's meshes from above the front-left (glTF's front is +z), far
+/// enough that their bounding sphere fills the view; then a key light from
+/// above, over the viewer's right shoulder.
 pub fn aim_once(world: &mut World) {
     let framing: Vec<Entity> = world
         .query::<(Entity, &FramingCamera)>()
@@ -77,12 +77,23 @@ pub fn aim_once(world: &mut World) {
         if let (Some(camera), Ok(mut light)) = (camera, world.get::<&mut Light>(e))
             && let Light::Directional { direction, .. } = &mut *light
         {
-            let view = (camera.look_at - camera.position).normalize();
-            let right = view.cross(camera.up).normalize();
-            *direction = (view + right * 0.5 - camera.up * 1.5).normalize();
+            *direction = key_light_direction(&camera);
         }
         let _ = world.remove_one::<KeyLight>(e);
     }
+}
+
+/// From the scene's centre towards the framing camera: 45 degrees to the
+/// left of glTF's front (+z) and about 27 degrees above it, a three-quarter
+/// view.
+pub const FRAMING_DIRECTION: DVec3 = DVec3::new(-1.0, 0.7, 1.0);
+
+/// The direction a key light travels: from behind the viewer, over the
+/// right shoulder (from the camera's right and above), into the view.
+pub fn key_light_direction(camera: &Camera) -> DVec3 {
+    let view = (camera.look_at - camera.position).normalize();
+    let right = view.cross(camera.up).normalize();
+    (view - right * 0.5 - camera.up * 1.5).normalize()
 }
 
 /// The framing camera for the meshes as posed now; `None` without any.
@@ -106,7 +117,7 @@ fn framing_camera(world: &World) -> Option<Camera> {
     let centre = (lo + hi) * 0.5;
     let radius = ((hi - lo).length() * 0.5).max(1e-9);
     let distance = radius / (FRAMING_VFOV.to_radians() * 0.5).sin() * 1.05;
-    let dir = DVec3::new(0.35, 0.45, 1.0).normalize();
+    let dir = FRAMING_DIRECTION.normalize();
     Some(Camera {
         position: centre + dir * distance,
         look_at: centre,
