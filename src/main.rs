@@ -10,7 +10,7 @@ use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use wavetrace::image_io::compare::{compare, diff_image};
-use wavetrace::image_io::{OutputFormat, check_output, read_image, write_image};
+use wavetrace::image_io::{OutputFormat, check_output, prepare_folder, read_image, write_image};
 use wavetrace::sequence::{ImageFiles, SequenceProgress, frame_path};
 use wavetrace::settings::{ImageSize, Overrides};
 use wavetrace::{
@@ -205,6 +205,21 @@ fn warn(quiet: bool, scene: &Scene) {
     }
 }
 
+/// Warns about flags given that this render will not use.
+fn warn_unused(quiet: bool, o: &Overrides, png16: bool, format: OutputFormat, s: &RenderSettings) {
+    if quiet {
+        return;
+    }
+    if png16 && format != OutputFormat::Png16 {
+        eprintln!("warning: --png16 is ignored: the output is not a PNG");
+    }
+    if o.spp.is_some() && s.adaptive.is_some() {
+        eprintln!(
+            "warning: --spp is ignored: adaptive anti-aliasing chooses its own samples (see --adaptive-level)"
+        );
+    }
+}
+
 fn render(args: RenderArgs) -> Result<(), Error> {
     let start = Instant::now();
     let format = check_output(&args.output, args.png16)?;
@@ -212,6 +227,7 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     warn(args.quiet, &scene);
     let o = &args.overrides;
     o.apply(&mut scene.settings);
+    warn_unused(args.quiet, o, args.png16, format, &scene.settings);
     if args.reference {
         scene.settings = scene.settings.reference(
             o.spp.unwrap_or(RenderSettings::REFERENCE_SPP),
@@ -270,6 +286,13 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
         None => (0, 1),
     };
     args.overrides.apply(&mut scene.settings);
+    warn_unused(
+        args.quiet,
+        &args.overrides,
+        args.png16,
+        format,
+        &scene.settings,
+    );
     scene.settings.validate().map_err(Error::Settings)?;
     let settings = scene.settings;
     let frames: Vec<u32> = sequence::shard_frames(range, shard).collect();
@@ -362,12 +385,10 @@ fn run_sweep(args: SweepArgs) -> Result<(), Error> {
             scene.settings.height
         )));
     }
-    if !args.out_dir.is_dir() {
-        return Err(Error::Settings(format!(
-            "output folder {} does not exist",
-            args.out_dir.display()
-        )));
-    }
+    prepare_folder(&args.out_dir).map_err(|source| Error::Io {
+        path: args.out_dir.clone(),
+        source,
+    })?;
     let grid = sweep::default_grid(&scene.settings);
     let pool = thread_pool(args.threads)?;
     let bar = progress_bar(args.quiet, grid.len() as u64, "sweeping");

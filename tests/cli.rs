@@ -182,9 +182,103 @@ fn missing_scene_and_bad_output_fail_cleanly() {
     let o = render(&scene, &dir.join("x.jpg"), &["-q"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("extension"));
-    let o = render(&scene, &dir.join("no/such/dir/x.png"), &["-q"]);
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("does not exist"));
+}
+
+#[test]
+fn missing_output_folders_are_created_for_every_command() {
+    let dir = scratch("folders");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let out = dir.join("no/such/dir/x.png");
+    let o = render(&scene, &out, &["-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.is_file());
+    // animate, with the README's own pattern.
+    let o = bin()
+        .args([
+            "animate".as_ref(),
+            common::repo().join("scenes/whitted_orbit.ron").as_os_str(),
+        ])
+        .args([
+            "--frames", "0..2", "--width", "16", "--height", "12", "-q", "-o",
+        ])
+        .arg(dir.join("out/frame_####.png"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("out/frame_0001.png").is_file());
+    // sweep, against a reference of the same size.
+    let reference = dir.join("ref.exr");
+    assert!(
+        render(&scene, &reference, &["-q", "--reference", "--spp", "4"])
+            .status
+            .success()
+    );
+    let o = bin()
+        .arg("sweep")
+        .arg(&scene)
+        .arg("--reference")
+        .arg(&reference)
+        .args(["--repeats", "1", "-q", "-o"])
+        .arg(dir.join("sweeps/good"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        dir.join("sweeps/good/good.csv").is_file() && dir.join("sweeps/good/good.svg").is_file()
+    );
+}
+
+#[test]
+fn outputs_are_checked_before_rendering_and_errors_name_the_users_path() {
+    let dir = scratch("outputs");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    // A folder named like an image.
+    let folder = dir.join("dir.png");
+    std::fs::create_dir_all(&folder).unwrap();
+    let o = render(&scene, &folder, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("dir.png") && err.contains("is a folder"),
+        "{err}"
+    );
+    assert!(!err.contains("rays traced"), "it rendered first: {err}");
+    // A folder that takes no file: the message names the user's path, not
+    // a temporary file.
+    let o = render(&scene, Path::new("/proc/x.png"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("/proc/x.png"), "{err}");
+    assert!(
+        !err.contains(".tmp") && !err.contains("rays traced"),
+        "{err}"
+    );
+}
+
+#[test]
+fn flags_that_would_be_ignored_warn() {
+    let dir = scratch("ignored");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let o = render(&scene, &dir.join("a.exr"), &["--png16"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && err.contains("warning: --png16"),
+        "{err}"
+    );
+    let o = render(
+        &scene,
+        &dir.join("b.png"),
+        &["--spp", "4", "--adaptive-threshold", "0.1"],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && err.contains("warning: --spp"),
+        "{err}"
+    );
+    // Nothing to warn about: no warning.
+    let o = render(&scene, &dir.join("c.png"), &["--png16", "--spp", "4"]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
 }
 
 #[test]
@@ -245,4 +339,51 @@ fn shipped_scene_renders_from_the_command_line() {
     let expect =
         [0.05f32, 0.12, 0.35].map(|v| (wavetrace::color::srgb_encode(v) * 255.0 + 0.5) as u8);
     assert_eq!(sky, expect);
+}
+
+#[test]
+fn two_objects_of_one_name_are_refused_naming_both_lines() {
+    // "ball" (line 12) renamed "floor", the name of line 11's object.
+    expect_error(
+        "duplicate",
+        r#"(name: "ball""#,
+        r#"(name: "floor""#,
+        &[
+            "object \"floor\"",
+            "field `name`",
+            "already names object 0 (line 11)",
+            "unique",
+        ],
+        12,
+    );
+}
+
+#[test]
+fn a_scene_that_nothing_lights_warns() {
+    let dir = scratch("unlit");
+    let scene = dir.join("dark.ron");
+    let dark = GOOD.replace("irradiance: (1.0, 1.0, 1.0)", "irradiance: (0.0, 0.0, 0.0)");
+    std::fs::write(&scene, &dark).unwrap();
+    let o = render(&scene, &dir.join("a.png"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && err.contains("warning: ") && err.contains("no light with power"),
+        "{err}"
+    );
+    // Ambient light, or an emitter, is enough.
+    for lit in [
+        dark.replace(
+            "materials: {",
+            "ambient_light: (0.2, 0.2, 0.2),\n    materials: {",
+        ),
+        dark.replace(
+            "(albedo: (0.5, 0.5, 0.5))",
+            "(albedo: (0.5, 0.5, 0.5), emission: (1.0, 1.0, 1.0))",
+        ),
+        GOOD.to_string(),
+    ] {
+        std::fs::write(&scene, &lit).unwrap();
+        let o = render(&scene, &dir.join("b.png"), &[]);
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
+    }
 }

@@ -45,20 +45,41 @@ impl OutputFormat {
 }
 
 /// Checks, before any rendering, that `path` can be written: a known
-/// extension and an existing parent folder.
+/// extension, not a folder, and a folder that exists (it is created if
+/// missing, as Blender does for render paths) and takes a new file. Errors
+/// name `path`.
 pub fn check_output(path: &Path, png16: bool) -> Result<OutputFormat> {
     let format = OutputFormat::from_path(path, png16)?;
-    let parent = parent_dir(path);
-    if !parent.is_dir() {
+    if path.is_dir() {
         return Err(Error::Io {
             path: path.to_path_buf(),
             source: std::io::Error::new(
-                std::io::ErrorKind::NotFound,
-                format!("output folder {} does not exist", parent.display()),
+                std::io::ErrorKind::IsADirectory,
+                "is a folder, not an image file",
             ),
         });
     }
+    prepare_folder(&parent_dir(path)).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(format)
+}
+
+/// Creates `dir` (and its parents) if missing and checks that a new file
+/// can be made in it, by making and removing an empty one.
+pub fn prepare_folder(dir: &Path) -> std::io::Result<()> {
+    let explain = |what: &str, e: std::io::Error| {
+        std::io::Error::new(e.kind(), format!("{what} {}: {e}", dir.display()))
+    };
+    std::fs::create_dir_all(dir).map_err(|e| explain("cannot create the folder", e))?;
+    let probe = dir.join(format!(".wavetrace-probe.{}.tmp", std::process::id()));
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+        .map_err(|e| explain("cannot write in the folder", e))?;
+    std::fs::remove_file(&probe).map_err(|e| explain("cannot write in the folder", e))
 }
 
 fn parent_dir(path: &Path) -> PathBuf {
@@ -75,7 +96,7 @@ pub fn write_image(film: &Film, path: &Path, format: OutputFormat, exposure: f32
         .file_name()
         .map_or("image".into(), |n| n.to_string_lossy().into_owned());
     let tmp = parent_dir(path).join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = encode(film, &tmp, format, exposure).and_then(|()| {
+    let result = encode(film, path, &tmp, format, exposure).and_then(|()| {
         std::fs::rename(&tmp, path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
@@ -87,13 +108,14 @@ pub fn write_image(film: &Film, path: &Path, format: OutputFormat, exposure: f32
     result
 }
 
-fn encode(film: &Film, tmp: &Path, format: OutputFormat, exposure: f32) -> Result<()> {
+/// Encodes into the temporary file `tmp`; errors name the target `path`.
+fn encode(film: &Film, path: &Path, tmp: &Path, format: OutputFormat, exposure: f32) -> Result<()> {
     let io_err = |source| Error::Io {
-        path: tmp.to_path_buf(),
+        path: path.to_path_buf(),
         source,
     };
     let image_err = |e: image::ImageError| Error::Image {
-        path: tmp.to_path_buf(),
+        path: path.to_path_buf(),
         message: e.to_string(),
     };
     let file = File::create(tmp).map_err(io_err)?;

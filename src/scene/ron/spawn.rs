@@ -69,6 +69,13 @@ impl Validator<'_> {
             .collect();
         let objects = self.objects(&file.objects, &material_entities, &mut world)?;
         gltf::spawn_lights(&mut world, &objects.gltf_lights);
+        let mut warnings = objects.warnings;
+        if ambient_light == Vec3::ZERO && !lit_at_all(&world) {
+            warnings.push(format!(
+                "{}: no light with power, no emissive material and no ambient light: the image will show only the background",
+                self.file.display()
+            ));
+        }
 
         let mut animation = match &file.animation {
             Some(a) => Some(self.animation(a, camera_entity, &light_entities, &objects.by_name)?),
@@ -88,7 +95,7 @@ impl Validator<'_> {
             background,
             ambient_light,
             source: self.file.to_path_buf(),
-            warnings: objects.warnings,
+            warnings,
             animation,
             frame: None,
         })
@@ -102,11 +109,34 @@ impl Validator<'_> {
     ) -> Result<Objects> {
         let mut out = Objects::default();
         let mut default_material = None;
+        let mut named: HashMap<&str, usize> = HashMap::new();
         for (index, obj) in objects.iter().enumerate() {
             let locus = Locus::Object {
                 index,
                 name: obj.name.as_deref(),
             };
+            if let Some(name) = obj.name.as_deref()
+                && let Some(&first) = named.get(name)
+            {
+                let at = self.locator.line(
+                    Locus::Object {
+                        index: first,
+                        name: Some(name),
+                    },
+                    "name",
+                );
+                return Err(self.err(
+                    locus,
+                    "name",
+                    format!(
+                        "\"{name}\" already names object {first}{}: animation tracks find objects by name, so names must be unique",
+                        at.map_or(String::new(), |l| format!(" (line {l})"))
+                    ),
+                ));
+            }
+            if let Some(name) = obj.name.as_deref() {
+                named.insert(name, index);
+            }
             let material = match &obj.material {
                 Some(m) => *materials
                     .get(m.as_str())
@@ -166,6 +196,16 @@ impl Validator<'_> {
             format!("unknown material \"{m}\" (defined: {defined})"),
         )
     }
+}
+
+/// Whether anything can light the world: a light with power or an emissive
+/// material.
+fn lit_at_all(world: &World) -> bool {
+    world
+        .query::<&Light>()
+        .iter()
+        .any(|l| l.power().max_element() > 0.0)
+        || world.query::<&Material>().iter().any(|m| m.emits())
 }
 
 /// A glTF object of a RON scene: where its file is and how to spawn it.
