@@ -135,18 +135,24 @@ fn orientation_test_arrows_point_along_their_axes() {
     );
     let f = &frame.film;
     let (cx, cy) = (80.0, 60.0);
-    // The framing camera looks down -z from +z, a little above and to the
-    // right: +y is up in the image and +x to the right. The green arrow
-    // marks +y, the red one +x.
+    // The framing camera looks from above the front-left (+z is glTF's
+    // front): +y is up in the image, the +z face turns to the right and the
+    // -x face to the left. The green arrow sits on +y, the blue one on +z
+    // and the cyan one (the X test done with a matrix) on -x.
     let green = centroid(f, |c| c.y > 0.15 && c.x < 0.4 * c.y && c.z < 0.4 * c.y).unwrap();
-    let red = centroid(f, |c| c.x > 0.15 && c.y < 0.4 * c.x && c.z < 0.4 * c.x).unwrap();
+    let blue = centroid(f, |c| c.z > 0.15 && c.x < 0.4 * c.z && c.y < 0.4 * c.z).unwrap();
+    let cyan = centroid(f, |c| c.y > 0.15 && c.z > 0.15 && c.x < 0.4 * c.y.min(c.z)).unwrap();
     assert!(
         green.1 < cy - 10.0,
         "green (+y) arrow not above the centre: {green:?}"
     );
     assert!(
-        red.0 > cx + 10.0,
-        "red (+x) arrow not right of the centre: {red:?}"
+        blue.0 > cx + 10.0,
+        "blue (+z) arrow not right of the centre: {blue:?}"
+    );
+    assert!(
+        cyan.0 < cx - 10.0,
+        "cyan (-x face) arrow not left of the centre: {cyan:?}"
     );
 }
 
