@@ -1,5 +1,116 @@
-//! Colour encoding: the standard sRGB transfer curve, both ways. A shared
-//! leaf: image output encodes with it, texture import decodes with it.
+//! Colour encoding: the standard sRGB transfer curve both ways, and the
+//! display transform of 8- and 16-bit images (exposure, then a tone curve).
+//! A shared leaf: image output encodes with it, texture import decodes
+//! with it, settings name its choices.
+
+/// The linear scale applied before the tone curve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exposure {
+    Fixed(f32),
+    /// [`auto_exposure`] of the frame: the log-average luminance mapped to
+    /// middle grey.
+    Auto,
+}
+
+impl Default for Exposure {
+    fn default() -> Self {
+        Exposure::Fixed(1.0)
+    }
+}
+
+/// The curve from exposed linear radiance to [0, 1] display values (before
+/// the sRGB transfer curve), per channel.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+pub enum Tonemap {
+    /// `min(x, 1)`: what CONVENTIONS fixes for reference images.
+    #[default]
+    Clamp,
+    /// `x / (1 + x)` (Reinhard et al. 2002, the simple operator).
+    Reinhard,
+    /// Narkowicz's (2015) fit of the ACES filmic curve:
+    /// `x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14)`, clamped to [0, 1].
+    Aces,
+}
+
+impl Tonemap {
+    pub const ALL: [Tonemap; 3] = [Tonemap::Clamp, Tonemap::Reinhard, Tonemap::Aces];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Tonemap::Clamp => "clamp",
+            Tonemap::Reinhard => "reinhard",
+            Tonemap::Aces => "aces",
+        }
+    }
+
+    /// The curve by its [`Self::name`], with a message listing the names.
+    pub fn parse(name: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|t| t.name() == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|t| t.name()).collect();
+                format!("unknown tone curve `{name}` (one of {})", names.join(", "))
+            })
+    }
+
+    /// The curve at `x` (exposed linear radiance), in [0, 1].
+    #[inline]
+    pub fn apply(self, x: f32) -> f32 {
+        let x = x.max(0.0);
+        match self {
+            Tonemap::Clamp => x.min(1.0),
+            Tonemap::Reinhard => x / (1.0 + x),
+            Tonemap::Aces => {
+                ((x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)).clamp(0.0, 1.0)
+            }
+        }
+    }
+}
+
+/// How a film becomes an 8- or 16-bit image: `srgb(tonemap(exposure x
+/// radiance))` per channel.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Look {
+    pub exposure: Exposure,
+    pub tonemap: Tonemap,
+}
+
+impl Look {
+    /// Exposure 1, clamped: CONVENTIONS' PNG encoding.
+    pub const PLAIN: Look = Look {
+        exposure: Exposure::Fixed(1.0),
+        tonemap: Tonemap::Clamp,
+    };
+
+    /// The linear scale for `pixels`.
+    pub fn scale(&self, pixels: &[glam::Vec3]) -> f32 {
+        match self.exposure {
+            Exposure::Fixed(e) => e,
+            Exposure::Auto => auto_exposure(pixels),
+        }
+    }
+}
+
+/// Middle grey, the value the log-average luminance is exposed to.
+pub const AUTO_EXPOSURE_KEY: f64 = 0.18;
+
+/// Reinhard et al.'s (2002) automatic exposure: `0.18 / exp(mean(ln(1e-4 +
+/// Y)))` over the pixels, Y the Rec. 709 luminance `0.2126 R + 0.7152 G +
+/// 0.0722 B` (negative and non-finite values count as 0). 1 for no pixels.
+pub fn auto_exposure(pixels: &[glam::Vec3]) -> f32 {
+    if pixels.is_empty() {
+        return 1.0;
+    }
+    let sum: f64 = pixels
+        .iter()
+        .map(|p| {
+            let y = 0.2126 * p.x as f64 + 0.7152 * p.y as f64 + 0.0722 * p.z as f64;
+            (1e-4 + if y.is_finite() { y.max(0.0) } else { 0.0 }).ln()
+        })
+        .sum();
+    (AUTO_EXPOSURE_KEY / (sum / pixels.len() as f64).exp()) as f32
+}
 
 /// The standard sRGB transfer curve (linear -> encoded), input clamped to [0, 1].
 #[inline]
@@ -25,6 +136,36 @@ pub fn srgb_decode(v: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tone_curves_by_hand() {
+        assert_eq!(Tonemap::Clamp.apply(0.25), 0.25);
+        assert_eq!(Tonemap::Clamp.apply(3.0), 1.0);
+        assert_eq!(Tonemap::Reinhard.apply(1.0), 0.5);
+        assert_eq!(Tonemap::Reinhard.apply(3.0), 0.75);
+        // ACES fit at 1: 2.54 / 3.16.
+        assert!((Tonemap::Aces.apply(1.0) - 2.54 / 3.16).abs() < 1e-6);
+        assert_eq!(Tonemap::Aces.apply(0.0), 0.0);
+        assert_eq!(Tonemap::Aces.apply(1e6), 1.0);
+        for t in Tonemap::ALL {
+            assert_eq!(t.apply(-1.0), 0.0);
+            assert_eq!(Tonemap::parse(t.name()), Ok(t));
+        }
+        assert!(Tonemap::parse("agx").unwrap_err().contains("reinhard"));
+    }
+
+    #[test]
+    fn auto_exposure_maps_the_log_average_to_middle_grey() {
+        // A uniform image of luminance 2 (grey): 0.18 / (2 + 1e-4).
+        let grey = vec![glam::Vec3::splat(2.0); 10];
+        assert!((auto_exposure(&grey) as f64 - 0.18 / 2.0001).abs() < 1e-7);
+        // Half at Y = 4, half at Y = 1: the geometric mean is about 2.
+        let mut two = vec![glam::Vec3::splat(4.0); 5];
+        two.extend(vec![glam::Vec3::ONE; 5]);
+        let want = 0.18 / ((4.0001f64.ln() + 1.0001f64.ln()) / 2.0).exp();
+        assert!((auto_exposure(&two) as f64 - want).abs() < 1e-7);
+        assert_eq!(auto_exposure(&[]), 1.0);
+    }
 
     #[test]
     fn srgb_curve_known_points() {

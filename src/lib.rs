@@ -49,7 +49,7 @@
 //!     &frame.film,
 //!     std::path::Path::new("whitted.png"),
 //!     wavetrace::image_io::OutputFormat::Png8,
-//!     1.0,
+//!     wavetrace::settings::Look::PLAIN,
 //! )?;
 //! # Ok::<(), wavetrace::Error>(())
 //! ```

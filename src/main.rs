@@ -12,7 +12,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wavetrace::image_io::compare::{compare, diff_image};
 use wavetrace::image_io::{OutputFormat, check_output, prepare_folder, read_image, write_image};
 use wavetrace::sequence::{ImageFiles, SequenceProgress, frame_path};
-use wavetrace::settings::{ImageSize, Overrides};
+use wavetrace::settings::{ImageSize, Look, Overrides};
 use wavetrace::{
     Error, RenderSettings, Scene, load_scene, load_scene_with_animation, render_scene,
     render_scene_reference, sequence, sweep, tile_count,
@@ -205,6 +205,13 @@ fn warn(quiet: bool, scene: &Scene) {
     }
 }
 
+fn skipped_count(reports: &[sequence::FrameReport]) -> usize {
+    reports
+        .iter()
+        .filter(|r| r.outcome == sequence::Outcome::Skipped)
+        .count()
+}
+
 /// Warns about flags given that this render will not use.
 fn warn_unused(quiet: bool, o: &Overrides, png16: bool, format: OutputFormat, s: &RenderSettings) {
     if quiet {
@@ -258,7 +265,7 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         bar.finish_and_clear();
         f
     };
-    write_image(&frame.film, &args.output, format, settings.exposure)?;
+    write_image(&frame.film, &args.output, format, settings.look())?;
     if !args.quiet {
         eprintln!("{}", frame.summary(&args.output, start.elapsed()));
     }
@@ -308,7 +315,7 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
     let mut sink = ImageFiles {
         pattern: &args.output,
         format,
-        exposure: settings.exposure,
+        look: settings.look(),
         resume: args.resume,
     };
     let progress = SequenceProgress {
@@ -323,9 +330,13 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
     frame_bar.finish_and_clear();
     tile_bar.finish_and_clear();
     if !args.quiet {
+        let skipped = match skipped_count(&reports) {
+            0 => String::new(),
+            n => format!(", skipped {n} already written (--resume)"),
+        };
         eprintln!(
-            "wrote {} frames of {}..{} (shard {}/{}) to {} in {:.3} s",
-            reports.len(),
+            "wrote {} frames{skipped} of {}..{} (shard {}/{}) to {} in {:.3} s",
+            reports.len() - skipped_count(&reports),
             range.0,
             range.1,
             shard.0,
@@ -360,7 +371,12 @@ fn compare_images(args: CompareArgs) -> Result<(), Failure> {
     })?;
     println!("{m}");
     if let Some(path) = &args.diff {
-        write_image(&diff_image(&a, &b, None), path, OutputFormat::Png8, 1.0)?;
+        write_image(
+            &diff_image(&a, &b, None),
+            path,
+            OutputFormat::Png8,
+            Look::PLAIN,
+        )?;
     }
     if let Some(max) = args.max_rmse
         && (m.rmse.is_nan() || m.rmse > max)

@@ -6,6 +6,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::color::Look;
 use crate::error::{Error, Result};
 use crate::image_io::{OutputFormat, write_image};
 use crate::render::film::Film;
@@ -93,7 +94,7 @@ pub trait FrameSink {
 pub struct ImageFiles<'a> {
     pub pattern: &'a Path,
     pub format: OutputFormat,
-    pub exposure: f32,
+    pub look: Look,
     /// Frames whose file exists are skipped.
     pub resume: bool,
 }
@@ -107,7 +108,7 @@ impl FrameSink for ImageFiles<'_> {
             film,
             &frame_path(self.pattern, frame)?,
             self.format,
-            self.exposure,
+            self.look,
         )
     }
 }

@@ -2,6 +2,8 @@
 //! command line ([`Overrides`], the same flags for `render` and `animate`).
 //! A shared leaf: the loaders fill them in, the renderer reads them.
 
+pub use crate::color::{Exposure, Look, Tonemap};
+
 /// What a frame is rendered with. Every field has a default; see README.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RenderSettings {
@@ -15,7 +17,9 @@ pub struct RenderSettings {
     /// culled (not traced). 0 traces every ray up to `max_depth`.
     pub min_weight: f32,
     /// Linear scale applied before 8- or 16-bit encoding.
-    pub exposure: f32,
+    pub exposure: Exposure,
+    /// Tone curve of 8- and 16-bit images.
+    pub tonemap: Tonemap,
     /// Whitted's adaptive anti-aliasing instead of the regular grid.
     pub adaptive: Option<Adaptive>,
     /// BVH builder preset.
@@ -26,10 +30,10 @@ pub struct RenderSettings {
 #[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
 pub struct ImageSize {
     /// Image width in pixels (overrides the scene).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_size)]
     pub width: Option<u32>,
     /// Image height in pixels (overrides the scene).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_size)]
     pub height: Option<u32>,
 }
 
@@ -40,6 +44,70 @@ impl ImageSize {
     }
 }
 
+/// An integer flag in `lo..=u32::MAX`, refusing what is out of range (a
+/// negative number included) with the range, not clap's advice to write
+/// `-- -5`.
+fn parse_at_least(s: &str, lo: u32) -> Result<u32, String> {
+    let v: i64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a whole number"))?;
+    if v < lo as i64 || v > u32::MAX as i64 {
+        return Err(format!("{v} is out of range: it must be at least {lo}"));
+    }
+    Ok(v as u32)
+}
+
+/// A count of at least 1 (threads, samples, repeats).
+pub fn parse_count(s: &str) -> Result<u32, String> {
+    parse_at_least(s, 1)
+}
+
+/// An image side: 1 to 65536.
+pub fn parse_size(s: &str) -> Result<u32, String> {
+    let v = parse_at_least(s, 1)?;
+    if v > 65536 {
+        return Err(format!("{v} is out of range: it must be at most 65536"));
+    }
+    Ok(v)
+}
+
+/// A whole number of at least 0 (depths, levels, frames).
+pub fn parse_natural(s: &str) -> Result<u32, String> {
+    parse_at_least(s, 0)
+}
+
+/// A finite number of at least 0.
+pub fn parse_non_negative(s: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if !(v >= 0.0 && v.is_finite()) {
+        return Err(format!(
+            "{v} is out of range: it must be finite and at least 0"
+        ));
+    }
+    Ok(v)
+}
+
+/// `auto`, or a finite exposure scale above 0.
+pub fn parse_exposure(s: &str) -> Result<Exposure, String> {
+    if s.trim().eq_ignore_ascii_case("auto") {
+        return Ok(Exposure::Auto);
+    }
+    let v: f32 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is neither `auto` nor a number"))?;
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(format!(
+            "{v} is out of range: an exposure scale must be finite and above 0 (or `auto`)"
+        ));
+    }
+    Ok(Exposure::Fixed(v))
+}
+
 /// Settings given on the command line over the scene's own: one set of
 /// flags for `render` and `animate` alike.
 #[derive(Clone, Copy, Debug, Default, PartialEq, clap::Args)]
@@ -47,22 +115,26 @@ pub struct Overrides {
     #[command(flatten)]
     pub size: ImageSize,
     /// Samples per pixel, a square k*k on a regular sub-pixel grid.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_count)]
     pub spp: Option<u32>,
     /// Deepest reflection/refraction ray traced.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_natural)]
     pub max_depth: Option<u32>,
     /// Cull secondary rays whose weight is below this (0 disables culling).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative)]
     pub min_weight: Option<f32>,
-    /// Linear exposure scale for PNG output.
-    #[arg(long)]
-    pub exposure: Option<f32>,
+    /// Linear exposure scale for PNG output, or `auto` (the log-average
+    /// luminance to middle grey).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_exposure)]
+    pub exposure: Option<Exposure>,
+    /// Tone curve for PNG output: clamp, reinhard, aces.
+    #[arg(long, value_parser = Tonemap::parse)]
+    pub tonemap: Option<Tonemap>,
     /// Adaptive anti-aliasing: split squares whose corners differ by more than this.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_non_negative)]
     pub adaptive_threshold: Option<f32>,
     /// Adaptive anti-aliasing: deepest subdivision level.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_natural)]
     pub adaptive_level: Option<u32>,
     /// BVH build preset: fastest, very-fast, fast, medium, slow, very-slow.
     #[arg(long, value_parser = BvhQuality::parse)]
@@ -79,6 +151,7 @@ impl Overrides {
         s.max_depth = self.max_depth.unwrap_or(s.max_depth);
         s.min_weight = self.min_weight.unwrap_or(s.min_weight);
         s.exposure = self.exposure.unwrap_or(s.exposure);
+        s.tonemap = self.tonemap.unwrap_or(s.tonemap);
         s.bvh_quality = self.bvh_quality.unwrap_or(s.bvh_quality);
         if self.adaptive_threshold.is_some() || self.adaptive_level.is_some() {
             let a = s.adaptive.unwrap_or_default();
@@ -174,7 +247,8 @@ impl Default for RenderSettings {
             samples_per_pixel: 1,
             max_depth: 8,
             min_weight: 1e-4,
-            exposure: 1.0,
+            exposure: Exposure::Fixed(1.0),
+            tonemap: Tonemap::Clamp,
             adaptive: None,
             bvh_quality: BvhQuality::Medium,
         }
@@ -182,6 +256,14 @@ impl Default for RenderSettings {
 }
 
 impl RenderSettings {
+    /// How 8- and 16-bit images of a frame are encoded.
+    pub fn look(&self) -> Look {
+        Look {
+            exposure: self.exposure,
+            tonemap: self.tonemap,
+        }
+    }
+
     /// k such that `samples_per_pixel = k * k`.
     pub fn grid_size(&self) -> u32 {
         self.samples_per_pixel.isqrt()
@@ -258,11 +340,10 @@ impl RenderSettings {
                 return Err(format!("adaptive max_level = {} exceeds 8", a.max_level));
             }
         }
-        if !(self.exposure > 0.0 && self.exposure.is_finite()) {
-            return Err(format!(
-                "exposure = {} must be finite and > 0",
-                self.exposure
-            ));
+        if let Exposure::Fixed(e) = self.exposure
+            && !(e > 0.0 && e.is_finite())
+        {
+            return Err(format!("exposure = {e} must be finite and > 0"));
         }
         Ok(())
     }
@@ -291,14 +372,14 @@ mod tests {
                 width: None,
                 height: Some(7),
             },
-            exposure: Some(0.5),
+            exposure: Some(Exposure::Fixed(0.5)),
             adaptive_level: Some(3),
             ..Default::default()
         };
         o.apply(&mut s);
         assert_eq!(
             (s.width, s.height, s.max_depth, s.exposure),
-            (100, 7, 3, 0.5)
+            (100, 7, 3, Exposure::Fixed(0.5))
         );
         // The level is given, the threshold kept from the scene.
         assert_eq!(
@@ -319,6 +400,19 @@ mod tests {
             Some(Adaptive::default().max_level)
         );
         assert_eq!(BvhQuality::parse("slow"), Ok(BvhQuality::Slow));
+        // Numbers out of range name the range, negative ones included.
+        assert!(parse_size("-5").unwrap_err().contains("at least 1"));
+        assert!(parse_size("70000").unwrap_err().contains("at most 65536"));
+        assert_eq!(parse_size("640"), Ok(640));
+        assert!(parse_exposure("-1").unwrap_err().contains("above 0"));
+        assert_eq!(parse_exposure("auto"), Ok(Exposure::Auto));
+        assert_eq!(parse_exposure("0.25"), Ok(Exposure::Fixed(0.25)));
+        assert!(
+            parse_non_negative("-0.5")
+                .unwrap_err()
+                .contains("at least 0")
+        );
+        assert_eq!(parse_natural("0"), Ok(0));
         assert!(
             BvhQuality::parse("quick")
                 .unwrap_err()

@@ -186,6 +186,11 @@ fn resume_after_an_interruption_gives_the_same_files() {
     let o = animate(&resumed, &["--resume"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(err.matches("skipped (--resume)").count(), 3, "{err}");
+    // Written and skipped frames are counted apart.
+    assert!(
+        err.contains("wrote 5 frames, skipped 3 already written (--resume) of 0..8"),
+        "{err}"
+    );
     std::fs::remove_file(resumed.join(".f_0003.png.99999.tmp")).unwrap();
     assert_eq!(files(&resumed), files(&whole));
 }
@@ -386,7 +391,8 @@ fn a_gltf_object_in_a_ron_scene_plays_its_named_animation() {
 }
 
 /// A glTF file: node "rig" slides from x = 0 to x = 2 over one second
-/// (frames 0 to 24); a point light of intensity 10 sits 2 above it; a camera
+/// (frames 0 to 24); a point light of intensity 10 W/sr (6830 cd at 683
+/// lm/W) sits 2 above it; a camera
 /// looks straight down from 5 above either the rig (`camera_on_rig`) or the
 /// origin; a white Lambert floor quad lies in y = 0.
 fn rig_gltf(dir: &Path, camera_on_rig: bool) -> PathBuf {
@@ -408,7 +414,7 @@ fn rig_gltf(dir: &Path, camera_on_rig: bool) -> PathBuf {
         r#"{{
   "asset": {{"version": "2.0"}},
   "extensionsUsed": ["KHR_lights_punctual"],
-  "extensions": {{"KHR_lights_punctual": {{"lights": [{{"type": "point", "intensity": 10.0}}]}}}},
+  "extensions": {{"KHR_lights_punctual": {{"lights": [{{"type": "point", "intensity": 6830.0}}]}}}},
   "scene": 0,
   "scenes": [{{"nodes": {root_nodes}}}],
   "nodes": [

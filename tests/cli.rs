@@ -387,3 +387,100 @@ fn a_scene_that_nothing_lights_warns() {
         assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
     }
 }
+
+#[test]
+fn negative_numbers_get_range_errors_not_clap_advice() {
+    let dir = scratch("negative");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    for (flag, value, needle) in [
+        ("--exposure", "-1", "above 0"),
+        ("--width", "-5", "at least 1"),
+        ("--height", "0", "at least 1"),
+        ("--min-weight", "-0.5", "at least 0"),
+        ("--spp", "-4", "at least 1"),
+        ("--width", "70000", "at most 65536"),
+    ] {
+        let o = render(&scene, &dir.join("x.png"), &[flag, value]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{flag} {value}");
+        assert!(
+            err.contains(needle) && !err.contains("-- "),
+            "{flag} {value}: {err}"
+        );
+        assert!(!dir.join("x.png").exists());
+    }
+}
+
+#[test]
+fn tone_curves_and_exposure_shape_png_output_only() {
+    let dir = scratch("tonemap");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let linear = dir.join("a.exr");
+    assert!(render(&scene, &linear, &["-q"]).status.success());
+    let exr = wavetrace::image_io::read_image(&linear).unwrap();
+    for (args, curve, exposure) in [
+        (
+            vec!["--tonemap", "reinhard", "--exposure", "2"],
+            wavetrace::settings::Tonemap::Reinhard,
+            2.0,
+        ),
+        (
+            vec!["--tonemap", "aces"],
+            wavetrace::settings::Tonemap::Aces,
+            1.0,
+        ),
+        (
+            vec!["--exposure", "auto"],
+            wavetrace::settings::Tonemap::Clamp,
+            wavetrace::color::auto_exposure(&exr.pixels),
+        ),
+    ] {
+        let png = dir.join("b.png");
+        let mut all = args.clone();
+        all.push("-q");
+        assert!(render(&scene, &png, &all).status.success(), "{args:?}");
+        // The EXR is unchanged by the flags; the PNG is srgb(curve(e x)).
+        let o = render(&scene, &dir.join("c.exr"), &all);
+        assert!(o.status.success());
+        assert_eq!(
+            std::fs::read(dir.join("c.exr")).unwrap(),
+            std::fs::read(&linear).unwrap()
+        );
+        let img = image::open(&png).unwrap().into_rgb8();
+        for (x, y, p) in img.enumerate_pixels() {
+            let c = exr.get(x, y) * exposure;
+            let want = c
+                .to_array()
+                .map(|v| (wavetrace::color::srgb_encode(curve.apply(v)) * 255.0 + 0.5) as u8);
+            assert_eq!(p.0, want, "{args:?} at ({x}, {y})");
+        }
+    }
+    // The same from the scene's render section.
+    let flagged = dir.join("d.png");
+    assert!(
+        render(
+            &scene,
+            &flagged,
+            &["-q", "--tonemap", "reinhard", "--exposure", "auto"]
+        )
+        .status
+        .success()
+    );
+    let in_file = dir.join("in_file.ron");
+    std::fs::write(
+        &in_file,
+        GOOD.replace(
+            "height: 24)",
+            "height: 24, exposure: Auto, tonemap: Reinhard)",
+        ),
+    )
+    .unwrap();
+    let from_file = dir.join("e.png");
+    assert!(render(&in_file, &from_file, &["-q"]).status.success());
+    assert_eq!(
+        std::fs::read(&flagged).unwrap(),
+        std::fs::read(&from_file).unwrap()
+    );
+}

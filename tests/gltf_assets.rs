@@ -566,3 +566,65 @@ fn a_model_on_its_own_is_seen_from_the_front_left_and_lit_over_the_right_shoulde
     assert!(lit(glam::Vec3A::Z) > lit(glam::Vec3A::NEG_X) + 0.2);
     assert!(right.dot(glam::Vec3A::Z) > 0.0 && right.dot(glam::Vec3A::NEG_X) < 0.0);
 }
+
+#[test]
+fn photometric_lights_are_converted_and_models_on_their_own_are_exposed() {
+    // KHR_lights_punctual's candela become W/sr at 683 lm/W: a 683 cd white
+    // point light has radiant intensity 1.
+    let dir = scratch("units");
+    let light = r#"{"type": "point", "intensity": 683.0, "color": [1.0, 0.5, 0.25]}"#;
+    let path = quad_gltf_with(
+        &dir,
+        "lit",
+        r#"{"pbrMetallicRoughness": {"metallicFactor": 0.0}}"#,
+    );
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        r#""nodes": [{"mesh": 0}],"#,
+        &format!(
+            r#""nodes": [{{"mesh": 0}}, {{"translation": [0, 0, 1], "extensions": {{"KHR_lights_punctual": {{"light": 0}}}}}}],
+  "extensionsUsed": ["KHR_lights_punctual"],
+  "extensions": {{"KHR_lights_punctual": {{"lights": [{light}]}}}},"#
+        ),
+    ).replace(r#""scenes": [{"nodes": [0]}]"#, r#""scenes": [{"nodes": [0, 1]}]"#);
+    std::fs::write(&path, text).unwrap();
+    let mut scene = load_scene(&path).unwrap();
+    // A file on its own gets automatic exposure and the filmic curve.
+    assert_eq!(scene.settings.exposure, wavetrace::settings::Exposure::Auto);
+    assert_eq!(scene.settings.tonemap, wavetrace::settings::Tonemap::Aces);
+    let rs = wavetrace::systems::run_frame_systems(&mut scene).render;
+    let [wavetrace::light::Light::Point { intensity, .. }] = rs.lights[..] else {
+        panic!("{:?}", rs.lights)
+    };
+    assert_eq!(intensity, Vec3::new(1.0, 0.5, 0.25));
+}
+
+#[test]
+fn lamp_and_cameras_assets_are_not_blown_out() {
+    let Some(dir) = assets() else { return };
+    let out = scratch("exposed");
+    for (file, most) in [
+        ("LightsPunctualLamp/glTF/LightsPunctualLamp.gltf", 0.01),
+        ("Cameras/glTF/Cameras.gltf", 0.0),
+    ] {
+        let png = out.join("x.png");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_wavetrace"))
+            .arg("render")
+            .arg(dir.join(file))
+            .args(["--width", "160", "--height", "120", "-q", "-o"])
+            .arg(&png)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let img = image::open(&png).unwrap().into_rgb8();
+        let white = img
+            .pixels()
+            .filter(|p| p.0.iter().all(|&c| c >= 250))
+            .count();
+        let share = white as f64 / (img.width() * img.height()) as f64;
+        assert!(
+            share <= most,
+            "{file}: {:.1}% of pixels blown out",
+            share * 100.0
+        );
+    }
+}

@@ -51,14 +51,14 @@ fn compare_reports_metrics_and_its_exit_code_follows_max_rmse() {
         }),
         &a,
         OutputFormat::Exr,
-        1.0,
+        wavetrace::settings::Look::PLAIN,
     )
     .unwrap();
     write_image(
         &film(4, 1, |_, _| Vec3::splat(0.25)),
         &b,
         OutputFormat::Exr,
-        1.0,
+        wavetrace::settings::Look::PLAIN,
     )
     .unwrap();
     let diff = dir.join("diff.png");
@@ -106,8 +106,20 @@ fn compare_rejects_mismatched_and_unreadable_images() {
     let dir = scratch("compare-bad");
     let a = dir.join("a.exr");
     let b = dir.join("b.png");
-    write_image(&film(4, 2, |_, _| Vec3::ONE), &a, OutputFormat::Exr, 1.0).unwrap();
-    write_image(&film(2, 4, |_, _| Vec3::ONE), &b, OutputFormat::Png8, 1.0).unwrap();
+    write_image(
+        &film(4, 2, |_, _| Vec3::ONE),
+        &a,
+        OutputFormat::Exr,
+        wavetrace::settings::Look::PLAIN,
+    )
+    .unwrap();
+    write_image(
+        &film(2, 4, |_, _| Vec3::ONE),
+        &b,
+        OutputFormat::Png8,
+        wavetrace::settings::Look::PLAIN,
+    )
+    .unwrap();
     let o = compare_cmd(&[a.as_os_str(), b.as_os_str()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2));
@@ -126,7 +138,7 @@ fn png_is_srgb_decoded_on_read() {
         &film(1, 1, |_, _| Vec3::splat(0.18)),
         &p,
         OutputFormat::Png16,
-        1.0,
+        wavetrace::settings::Look::PLAIN,
     )
     .unwrap();
     let back = wavetrace::image_io::read_image(&p).unwrap();

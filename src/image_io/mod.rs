@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use image::{ImageBuffer, ImageFormat, Rgb};
 
-use crate::color::{srgb_decode, srgb_encode};
+use crate::color::{Look, srgb_decode, srgb_encode};
 use crate::error::{Error, Result};
 use crate::render::film::Film;
 
@@ -89,14 +89,14 @@ fn parent_dir(path: &Path) -> PathBuf {
     }
 }
 
-/// Writes `film` scaled by `exposure` (8/16-bit only; floats are written as
-/// rendered) to `path`, atomically.
-pub fn write_image(film: &Film, path: &Path, format: OutputFormat, exposure: f32) -> Result<()> {
+/// Writes `film` to `path`, atomically: 8- and 16-bit PNG through `look`
+/// (exposure, tone curve, sRGB), EXR and HDR linear as rendered.
+pub fn write_image(film: &Film, path: &Path, format: OutputFormat, look: Look) -> Result<()> {
     let name = path
         .file_name()
         .map_or("image".into(), |n| n.to_string_lossy().into_owned());
     let tmp = parent_dir(path).join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = encode(film, path, &tmp, format, exposure).and_then(|()| {
+    let result = encode(film, path, &tmp, format, look).and_then(|()| {
         std::fs::rename(&tmp, path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
@@ -109,7 +109,7 @@ pub fn write_image(film: &Film, path: &Path, format: OutputFormat, exposure: f32
 }
 
 /// Encodes into the temporary file `tmp`; errors name the target `path`.
-fn encode(film: &Film, path: &Path, tmp: &Path, format: OutputFormat, exposure: f32) -> Result<()> {
+fn encode(film: &Film, path: &Path, tmp: &Path, format: OutputFormat, look: Look) -> Result<()> {
     let io_err = |source| Error::Io {
         path: path.to_path_buf(),
         source,
@@ -120,12 +120,18 @@ fn encode(film: &Film, path: &Path, tmp: &Path, format: OutputFormat, exposure: 
     };
     let file = File::create(tmp).map_err(io_err)?;
     let mut out = BufWriter::new(file);
+    let (exposure, curve) = match format {
+        OutputFormat::Png8 | OutputFormat::Png16 => (look.scale(&film.pixels), look.tonemap),
+        _ => (1.0, crate::color::Tonemap::Clamp),
+    };
     let (w, h) = (film.width, film.height);
     match format {
         OutputFormat::Png8 => {
             let img = ImageBuffer::<Rgb<u8>, _>::from_fn(w, h, |x, y| {
                 let c = film.get(x, y) * exposure;
-                Rgb(c.to_array().map(|v| (srgb_encode(v) * 255.0 + 0.5) as u8))
+                Rgb(c
+                    .to_array()
+                    .map(|v| (srgb_encode(curve.apply(v)) * 255.0 + 0.5) as u8))
             });
             img.write_to(&mut out, ImageFormat::Png)
                 .map_err(image_err)?;
@@ -135,7 +141,7 @@ fn encode(film: &Film, path: &Path, tmp: &Path, format: OutputFormat, exposure: 
                 let c = film.get(x, y) * exposure;
                 Rgb(c
                     .to_array()
-                    .map(|v| (srgb_encode(v) * 65535.0 + 0.5) as u16))
+                    .map(|v| (srgb_encode(curve.apply(v)) * 65535.0 + 0.5) as u16))
             });
             img.write_to(&mut out, ImageFormat::Png)
                 .map_err(image_err)?;

@@ -18,7 +18,7 @@ use super::components::{
 use super::gltf::{GltfCamera, gltf_animation, read_gltf, spawn_gltf, spawn_lights};
 use crate::error::{Error, Result};
 use crate::light::Light;
-use crate::settings::RenderSettings;
+use crate::settings::{Exposure, RenderSettings, Tonemap};
 
 /// Radiance of the background behind a model rendered on its own.
 pub const BACKGROUND: f32 = 0.3;
@@ -47,7 +47,14 @@ pub fn gltf_scene(path: &Path, animation: Option<&str>) -> Result<Scene> {
         .map(|(tracks, duration)| Animation::gltf_clip(tracks, duration));
     spawn_lights(&mut world, &imported.lights);
 
-    let mut settings = RenderSettings::default();
+    // A model's lights come in photometric units and its materials were
+    // made for a viewer's display transform: expose automatically and
+    // tone map with the filmic curve, as glTF viewers do.
+    let mut settings = RenderSettings {
+        exposure: Exposure::Auto,
+        tonemap: Tonemap::Aces,
+        ..RenderSettings::default()
+    };
     let camera = match imported.cameras.first() {
         Some(c) => {
             if let Some(a) = c.aspect_ratio.filter(|a| a.is_finite() && *a > 0.0) {

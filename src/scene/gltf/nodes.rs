@@ -11,6 +11,10 @@ use crate::scene::components::{
     GlobalTransform, MaterialRef, MaterialSlots, Name, Parent, Shape, Transform,
 };
 
+/// Luminous efficacy used to turn glTF's photometric light units into
+/// radiometric ones.
+pub const LUMENS_PER_WATT: f32 = 683.0;
+
 impl Importer<'_> {
     pub(super) fn node(
         &mut self,
@@ -90,7 +94,10 @@ impl Importer<'_> {
             });
         }
         if let Some(light) = node.light() {
-            let c = Vec3::from(light.color()) * light.intensity();
+            // Candela (point, spot) and lux (directional) to radiant
+            // intensity and irradiance: divided by the 683 lm/W of the
+            // luminous efficacy's peak, as Blender's glTF importer does.
+            let c = Vec3::from(light.color()) * (light.intensity() / LUMENS_PER_WATT);
             let l = match light.kind() {
                 gltf::khr_lights_punctual::Kind::Directional => Light::Directional {
                     direction: DVec3::NEG_Z,

@@ -12,7 +12,7 @@ use crate::error::Result;
 use crate::light::Light;
 use crate::material::{Albedo, Material};
 use crate::scene::components::{Camera, MeshGeometry, Shape, Transform};
-use crate::settings::{Adaptive, RenderSettings};
+use crate::settings::{Adaptive, Exposure, RenderSettings};
 
 impl Validator<'_> {
     pub fn settings(&self, r: &RenderDesc) -> Result<RenderSettings> {
@@ -23,7 +23,12 @@ impl Validator<'_> {
             samples_per_pixel: r.samples_per_pixel.unwrap_or(d.samples_per_pixel),
             max_depth: r.max_depth.unwrap_or(d.max_depth),
             min_weight: r.min_weight.unwrap_or(d.min_weight),
-            exposure: r.exposure.unwrap_or(d.exposure),
+            exposure: match r.exposure {
+                None => d.exposure,
+                Some(ExposureDesc::Scale(e)) => Exposure::Fixed(e),
+                Some(ExposureDesc::Named(AutoDesc::Auto)) => Exposure::Auto,
+            },
+            tonemap: r.tonemap.unwrap_or(d.tonemap),
             adaptive: r.adaptive.as_ref().map(|a| {
                 let def = Adaptive::default();
                 Adaptive {

@@ -95,9 +95,23 @@ pub struct RenderDesc {
     pub samples_per_pixel: Option<u32>,
     pub max_depth: Option<u32>,
     pub min_weight: Option<f32>,
-    pub exposure: Option<f32>,
+    pub exposure: Option<ExposureDesc>,
+    pub tonemap: Option<crate::color::Tonemap>,
     pub adaptive: Option<AdaptiveDesc>,
     pub bvh_quality: Option<crate::settings::BvhQuality>,
+}
+
+/// `exposure: 0.5` or `exposure: Auto`.
+#[derive(Debug, Deserialize)]
+#[serde(untagged, expecting = "an exposure scale (a number) or Auto")]
+pub enum ExposureDesc {
+    Scale(f32),
+    Named(AutoDesc),
+}
+
+#[derive(Debug, Deserialize)]
+pub enum AutoDesc {
+    Auto,
 }
 
 #[derive(Debug, Default, Deserialize)]
