@@ -30,6 +30,8 @@ pub enum Error {
     },
     /// A glTF file is unreadable, invalid or unsupported.
     Gltf { file: PathBuf, message: String },
+    /// An OBJ or PLY mesh file is unreadable or invalid.
+    Mesh { file: PathBuf, message: String },
     /// Encoding an image failed.
     Image { path: PathBuf, message: String },
     /// A setting (command line or API) is out of range.
@@ -60,7 +62,9 @@ impl fmt::Display for Error {
             }
             Error::Io { path, source } => write!(f, "{}: {source}", path.display()),
             Error::Image { path, message } => write!(f, "{}: {message}", path.display()),
-            Error::Gltf { file, message } => write!(f, "{}: {message}", file.display()),
+            Error::Gltf { file, message } | Error::Mesh { file, message } => {
+                write!(f, "{}: {message}", file.display())
+            }
             Error::Settings(message) => write!(f, "{message}"),
         }
     }

@@ -43,7 +43,7 @@ enum Command {
 
 #[derive(clap::Args)]
 struct RenderArgs {
-    /// The scene: a RON file, or a glTF file (.gltf, .glb) rendered on its own.
+    /// The scene: a RON file, or a model (.gltf, .glb, .obj, .ply) rendered on its own.
     scene: PathBuf,
     /// Output image: .png (8-bit sRGB), .exr (linear float), .hdr (RGBE).
     #[arg(short, long)]

@@ -9,7 +9,9 @@
 
 pub mod animation;
 pub mod components;
+pub mod files;
 pub mod gltf;
+pub mod meshfile;
 pub mod ron;
 pub mod standalone;
 
@@ -42,13 +44,24 @@ pub struct Scene {
     pub frame: Option<u32>,
 }
 
-/// Reads and loads a scene: a RON scene file, or a glTF file (`.gltf`,
-/// `.glb`) rendered on its own.
+/// What `load_scene` reads, by extension.
+pub const SCENE_EXTENSIONS: &str = ".ron (a scene), .gltf, .glb, .obj or .ply (a model on its own)";
+
+/// Reads and loads a scene, chosen by the file's extension: a RON scene
+/// file, or a model (glTF, OBJ, PLY) rendered on its own.
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    if is_gltf(path) {
-        standalone::gltf_scene(path, None)
-    } else {
-        ron::read_scene(path)
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("ron") => ron::read_scene(path),
+        _ if is_gltf(path) => standalone::gltf_scene(path, None),
+        _ if meshfile::is_mesh_file(path) => standalone::mesh_scene(path),
+        _ => Err(Error::Settings(format!(
+            "{}: not a scene wavetrace reads; it takes {SCENE_EXTENSIONS}",
+            path.display()
+        ))),
     }
 }
 

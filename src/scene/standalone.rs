@@ -16,8 +16,10 @@ use super::components::{
     Camera, FramingCamera, GlobalTransform, KeyLight, Name, NodeCamera, Parent, Transform,
 };
 use super::gltf::{GltfCamera, gltf_animation, read_gltf, spawn_gltf, spawn_lights};
+use super::meshfile::{self, read_mesh_file};
 use crate::error::{Error, Result};
 use crate::light::Light;
+use crate::material::Material;
 use crate::settings::{Exposure, RenderSettings, Tonemap};
 
 /// Radiance of the background behind a model rendered on its own.
@@ -91,6 +93,38 @@ pub fn gltf_scene(path: &Path, animation: Option<&str>) -> Result<Scene> {
         warnings: imported.warnings,
         frame: clip.as_ref().map(|a| a.frames.0),
         animation: clip,
+    })
+}
+
+/// An OBJ or PLY file rendered on its own: the glTF defaults without a
+/// camera or lights (a framing camera, the key light, ambient 0.1, the grey
+/// background), exposure 1 and clamped as for RON scenes.
+pub fn mesh_scene(path: &Path) -> Result<Scene> {
+    let file = read_mesh_file(path)?;
+    let warnings = file.warnings.clone();
+    let mut world = World::new();
+    meshfile::spawn_mesh_file(
+        &mut world,
+        file,
+        ("model".into(), Transform::default()),
+        None,
+        |w| w.spawn((Name("default".into()), Material::default())),
+    );
+    let light = Light::Directional {
+        direction: DVec3::NEG_Y,
+        irradiance: Vec3::splat(DEFAULT_LIGHT_IRRADIANCE),
+    };
+    world.spawn((light, KeyLight));
+    world.spawn((framing_placeholder(), FramingCamera));
+    Ok(Scene {
+        world,
+        settings: RenderSettings::default(),
+        background: Vec3::splat(BACKGROUND),
+        ambient_light: Vec3::splat(DEFAULT_AMBIENT),
+        source: path.to_path_buf(),
+        warnings,
+        animation: None,
+        frame: None,
     })
 }
 

@@ -3,10 +3,11 @@
 //! URIs are base64-decoded here; other URIs are percent-decoded and must
 //! stay inside the model's own folder.
 
-use std::path::{Component, Path, PathBuf};
+use std::path::Path;
 
 use super::{GltfFile, SUPPORTED_EXTENSIONS, err};
 use crate::error::{Error, Result};
+use crate::scene::files::inside_folder;
 
 /// Reads, parses and validates a .gltf or .glb file and loads its buffers.
 pub fn read_gltf(path: &Path) -> Result<GltfFile> {
@@ -98,26 +99,7 @@ pub(super) fn resolve_uri(file: &Path, dir: &Path, uri: &str) -> Result<Vec<u8>>
     }
     let decoded =
         percent_decode(uri).ok_or_else(|| err(file, format!("URI `{uri}` has a bad %-escape")))?;
-    let mut rel = PathBuf::new();
-    for c in Path::new(&decoded).components() {
-        match c {
-            Component::Normal(p) => rel.push(p),
-            Component::CurDir => {}
-            Component::ParentDir => {
-                if !rel.pop() {
-                    return Err(err(file, format!("URI `{uri}` escapes the model's folder")));
-                }
-            }
-            Component::RootDir | Component::Prefix(_) => {
-                return Err(err(
-                    file,
-                    format!(
-                        "URI `{uri}` is an absolute path; only paths inside the model's folder are allowed"
-                    ),
-                ));
-            }
-        }
-    }
+    let rel = inside_folder(&decoded).map_err(|why| err(file, format!("URI `{uri}` {why}")))?;
     let full = dir.join(&rel);
     std::fs::read(&full).map_err(|e| err(file, format!("URI `{uri}` ({}): {e}", full.display())))
 }

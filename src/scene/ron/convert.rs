@@ -248,7 +248,9 @@ impl Validator<'_> {
                 half_z: self.positive(l, "half_size", half_size.1)?,
             },
             ShapeDesc::Plane => Shape::Plane,
-            ShapeDesc::Gltf { .. } => unreachable!("glTF objects are spawned by spawn.rs"),
+            ShapeDesc::Gltf { .. } | ShapeDesc::Obj(_) | ShapeDesc::Ply(_) => {
+                unreachable!("file shapes are spawned by spawn.rs")
+            }
             ShapeDesc::Mesh {
                 positions,
                 indices,

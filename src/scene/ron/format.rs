@@ -204,6 +204,11 @@ pub enum ShapeDesc {
         #[serde(default)]
         animation: Option<String>,
     },
+    /// A Wavefront OBJ file (path relative to the RON file), with its MTL
+    /// materials unless the object names a material.
+    Obj(String),
+    /// A PLY file (path relative to the RON file).
+    Ply(String),
     Mesh {
         positions: Vec<(f32, f32, f32)>,
         indices: Vec<u32>,

@@ -18,7 +18,7 @@ use crate::material::Material;
 use crate::scene::Scene;
 use crate::scene::animation::{Animation, Track};
 use crate::scene::components::{BaseLight, GlobalTransform, MaterialRef, Name};
-use crate::scene::gltf;
+use crate::scene::{gltf, meshfile};
 
 /// What the objects section spawned besides plain objects.
 #[derive(Default)]
@@ -167,6 +167,24 @@ impl Validator<'_> {
                     material_override: obj.material.as_ref().map(|_| material),
                 };
                 self.gltf_object(&object, world, &mut out)?;
+                continue;
+            }
+            if let ShapeDesc::Obj(path) | ShapeDesc::Ply(path) = &obj.shape {
+                let base = self.file.parent().unwrap_or(Path::new("."));
+                let full = base.join(path);
+                if !full.is_file() {
+                    return Err(self.err(
+                        locus,
+                        "shape",
+                        format!("cannot read mesh file {}: no such file", full.display()),
+                    ));
+                }
+                let file = meshfile::read_mesh_file(&full)?;
+                out.warnings.extend(file.warnings.iter().cloned());
+                let chosen = obj.material.as_ref().map(|_| material);
+                let placed = (name.clone(), transform);
+                let entity = meshfile::spawn_mesh_file(world, file, placed, chosen, |_| material);
+                out.by_name.insert(name, entity);
                 continue;
             }
             let shape = self.shape(locus, &obj.shape, world)?;
