@@ -23,7 +23,6 @@ pub fn read_obj(path: &Path) -> Result<MeshFile> {
         triangulate: true,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let refused = std::cell::RefCell::new(Vec::new());
     let (models, materials) =
