@@ -9,7 +9,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use wavetrace::image_io::compare::{compare, diff_image};
+use wavetrace::image_io::compare::{DiffScale, compare, diff_image_scaled};
 use wavetrace::image_io::{OutputFormat, check_output, prepare_folder, read_image, write_image};
 use wavetrace::sequence::{ImageFiles, SequenceProgress, frame_path};
 use wavetrace::settings::{ImageSize, Look, Overrides};
@@ -112,6 +112,9 @@ struct CompareArgs {
     /// Write a false-colour error image with a legend (PNG).
     #[arg(long)]
     diff: Option<PathBuf>,
+    /// Colour the diff image on a log scale (four decades below the largest error).
+    #[arg(long, requires = "diff")]
+    log: bool,
     /// Exit with status 1 when the RMSE exceeds this.
     #[arg(long)]
     max_rmse: Option<f64>,
@@ -371,12 +374,13 @@ fn compare_images(args: CompareArgs) -> Result<(), Failure> {
     })?;
     println!("{m}");
     if let Some(path) = &args.diff {
-        write_image(
-            &diff_image(&a, &b, None),
-            path,
-            OutputFormat::Png8,
-            Look::PLAIN,
-        )?;
+        let scale = if args.log {
+            DiffScale::Log
+        } else {
+            DiffScale::Linear
+        };
+        let diff = diff_image_scaled(&a, &b, None, scale);
+        write_image(&diff, path, OutputFormat::Png8, Look::PLAIN)?;
     }
     if let Some(max) = args.max_rmse
         && (m.rmse.is_nan() || m.rmse > max)

@@ -152,10 +152,39 @@ fn draw_text(film: &mut Film, x0: u32, y0: u32, text: &str, scale: u32) {
     }
 }
 
+/// How the diff image maps errors to colours.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DiffScale {
+    /// 0 to the top error, linearly.
+    #[default]
+    Linear,
+    /// Four decades below the top error to the top, logarithmically, so
+    /// small errors show beside large ones; below that, black.
+    Log,
+}
+
+/// Decades the logarithmic diff scale spans.
+pub const LOG_DECADES: f32 = 4.0;
+
+/// Where error `e` falls on the map, 0 to 1, for top error `top`.
+pub fn map_error(e: f32, top: f32, scale: DiffScale) -> f32 {
+    match scale {
+        DiffScale::Linear => e / top,
+        DiffScale::Log if e <= 0.0 => 0.0,
+        DiffScale::Log => ((e / top).log10() / LOG_DECADES + 1.0).clamp(0.0, 1.0),
+    }
+}
+
 /// A false-colour image of the per-pixel error of `a` against `b`, mapped
 /// from 0 to `scale` (the largest error when `None`), above a colour bar
 /// labelled with 0 and the scale. Linear values; write it as PNG.
 pub fn diff_image(a: &Film, b: &Film, scale: Option<f32>) -> Film {
+    diff_image_scaled(a, b, scale, DiffScale::Linear)
+}
+
+/// [`diff_image`] on a linear or logarithmic scale; the log bar is labelled
+/// with its bottom (top / 10^4) and top.
+pub fn diff_image_scaled(a: &Film, b: &Film, scale: Option<f32>, map: DiffScale) -> Film {
     let errors: Vec<f32> = a
         .pixels
         .iter()
@@ -173,7 +202,7 @@ pub fn diff_image(a: &Film, b: &Film, scale: Option<f32>) -> Film {
     for y in 0..a.height {
         for x in 0..a.width {
             let e = errors[(y * a.width + x) as usize];
-            out.set(x, y, to_linear(false_colour(e / top)));
+            out.set(x, y, to_linear(false_colour(map_error(e, top, map))));
         }
     }
     let bar_w = a.width.saturating_sub(8).max(1);
@@ -187,7 +216,11 @@ pub fn diff_image(a: &Film, b: &Film, scale: Option<f32>) -> Film {
         }
     }
     let label = format!("{top:.2e}");
-    draw_text(&mut out, 4, a.height + 12, "0", 2);
+    let bottom = match map {
+        DiffScale::Linear => "0".to_string(),
+        DiffScale::Log => format!("{:.2e}", top / 10f32.powf(LOG_DECADES)),
+    };
+    draw_text(&mut out, 4, a.height + 12, &bottom, 2);
     let label_w = label.len() as u32 * 8;
     draw_text(
         &mut out,
@@ -248,5 +281,27 @@ mod tests {
         assert_eq!(d.get(0, 0), Vec3::ZERO); // no error: black
         assert!((d.get(1, 0) - Vec3::ONE).abs().max_element() < 1e-5); // the largest: white
         assert_eq!(false_colour(0.5), Vec3::new(0.8, 0.1, 0.6));
+    }
+
+    #[test]
+    fn the_log_scale_spans_four_decades_below_the_top() {
+        assert_eq!(map_error(2.0, 2.0, DiffScale::Log), 1.0);
+        assert!((map_error(0.02, 2.0, DiffScale::Log) - 0.5).abs() < 1e-6);
+        assert_eq!(map_error(2e-4, 2.0, DiffScale::Log), 0.0);
+        assert_eq!(map_error(1e-9, 2.0, DiffScale::Log), 0.0);
+        assert_eq!(map_error(0.0, 2.0, DiffScale::Log), 0.0);
+        assert!((map_error(0.5, 2.0, DiffScale::Linear) - 0.25).abs() < 1e-7);
+        // An error 100 times below the top: nearly black on the linear
+        // scale, the middle of the map (magenta) on the log scale.
+        let a = film(&[[0.01, 0.0, 0.0], [1.0, 0.0, 0.0]], 2);
+        let b = film(&[[0.0; 3], [0.0; 3]], 2);
+        let to_linear = |c: Vec3| Vec3::from(c.to_array().map(crate::color::srgb_decode));
+        let lin = diff_image_scaled(&a, &b, None, DiffScale::Linear).get(0, 0);
+        let log = diff_image_scaled(&a, &b, None, DiffScale::Log).get(0, 0);
+        assert!(lin.max_element() < 0.01, "{lin}");
+        assert!(
+            (log - to_linear(false_colour(0.5))).abs().max_element() < 1e-6,
+            "{log}"
+        );
     }
 }

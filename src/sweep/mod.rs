@@ -267,6 +267,25 @@ mod tests {
     }
 
     #[test]
+    fn the_plot_labels_each_pareto_point_with_its_knobs() {
+        let mut p = vec![point(1.0, 0.1), point(2.0, 0.05), point(3.0, 0.2)];
+        p[1].settings.samples_per_pixel = 16;
+        p[1].settings.max_depth = 3;
+        mark_pareto(&mut p);
+        let svg = svg(&p, "t");
+        let labels: Vec<&str> = svg
+            .lines()
+            .filter(|l| l.contains(r#"class="label""#))
+            .collect();
+        assert_eq!(labels.len(), 2, "{labels:?}");
+        assert!(labels.iter().any(|l| l.contains(&p[0].knobs())));
+        assert!(
+            labels.iter().any(|l| l.contains("grid 16, depth 3")),
+            "{labels:?}"
+        );
+    }
+
+    #[test]
     fn grid_covers_every_knob() {
         let g = default_grid(&RenderSettings::default());
         assert_eq!(g.len(), 12 * 2 * 2 * 2);

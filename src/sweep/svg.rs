@@ -122,6 +122,20 @@ pub fn svg(points: &[SweepPoint], title: &str) -> String {
             );
         }
     }
+    // Labels: each Pareto point's knobs beside it (every point keeps its
+    // full description as a tooltip), alternating above and below the
+    // front so neighbours do not overlap.
+    for (i, p) in front.iter().enumerate() {
+        let (px, py) = (x(p.seconds), y(p.metrics.rmse));
+        let dy = if i % 2 == 0 { -8.0 } else { 16.0 };
+        let _ = writeln!(
+            s,
+            r#"<text class="label" x="{:.1}" y="{:.1}" font-size="10" fill="crimson">{}</text>"#,
+            px + 6.0,
+            py + dy,
+            escape(&p.knobs())
+        );
+    }
     // Legend.
     let lx = w - right - 190.0;
     let _ = writeln!(
