@@ -21,6 +21,7 @@
 //! | [`image_io`] | write | image files, image comparison |
 //! | [`sequence`] | write | animations: frame paths, ranges, shards, the sequence loop |
 //! | [`sweep`] | measure | time against error over quality knobs |
+//! | [`budget`] | before rendering | a frame's memory, estimated and checked against what is available |
 //! | [`geom`], [`material`], [`light`], [`color`], [`settings`], [`error`] | shared leaves | intersection and robust offsets; materials and textures; punctual lights; sRGB; render settings; the error type |
 //!
 //! # Layering: dependencies point one way
@@ -39,7 +40,8 @@
 //! - The shared leaves import no layer at all.
 //!
 //! `tests/layering.rs` fails the build's tests when a forbidden `use`
-//! appears. The top level (this file, [`frame`], [`sequence`], [`sweep`])
+//! appears. The top level (this file, [`frame`], [`sequence`], [`sweep`],
+//! [`budget`])
 //! ties the layers together.
 //!
 //! ```no_run
@@ -58,6 +60,7 @@
 // values: the negation is deliberate, not a style slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod budget;
 pub mod color;
 pub mod error;
 pub mod frame;

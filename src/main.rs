@@ -9,6 +9,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use wavetrace::budget::check_frame_memory;
 use wavetrace::image_io::compare::{DiffScale, compare, diff_image_scaled};
 use wavetrace::image_io::{OutputFormat, check_output, prepare_folder, read_image, write_image};
 use wavetrace::sequence::{ImageFiles, SequenceProgress, frame_path};
@@ -257,6 +258,7 @@ fn render(args: RenderArgs) -> Result<(), Error> {
 
     let pool = thread_pool(args.threads)?;
     let settings = scene.settings;
+    check_frame_memory(&settings, format, pool.current_num_threads())?;
     let frame = if args.reference {
         let bar = progress_bar(args.quiet, settings.height as u64, "reference rows");
         let f = pool.install(|| render_scene_reference(&mut scene, &|n| bar.inc(n)));
@@ -307,6 +309,7 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
     let settings = scene.settings;
     let frames: Vec<u32> = sequence::shard_frames(range, shard).collect();
     let pool = thread_pool(args.threads)?;
+    check_frame_memory(&settings, format, pool.current_num_threads())?;
 
     let bars = MultiProgress::with_draw_target(if args.quiet || !std::io::stderr().is_terminal() {
         ProgressDrawTarget::hidden()

@@ -484,3 +484,29 @@ fn tone_curves_and_exposure_shape_png_output_only() {
         std::fs::read(&from_file).unwrap()
     );
 }
+
+#[test]
+fn a_frame_too_large_for_memory_is_refused_before_allocating() {
+    let dir = scratch("huge");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let start = std::time::Instant::now();
+    let o = render(
+        &scene,
+        &dir.join("x.png"),
+        &["--width", "65536", "--height", "65536"],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    // 2^32 pixels at 27 bytes each is 108 GiB: no machine this runs on has it.
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("108.0 GiB") && err.contains("available"),
+        "{err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("memory allocation"),
+        "{err}"
+    );
+    assert!(start.elapsed().as_secs() < 10, "it tried first");
+    assert!(!dir.join("x.png").exists());
+}

@@ -17,7 +17,7 @@ struct Rule {
 }
 
 const LAYERS: &[&str] = &[
-    "scene", "systems", "render", "image_io", "sequence", "sweep", "frame",
+    "scene", "systems", "render", "image_io", "sequence", "sweep", "frame", "budget",
 ];
 
 const RULES: &[Rule] = &[
