@@ -40,6 +40,8 @@ enum Command {
     Compare(CompareArgs),
     /// Render a scene over a grid of quality knobs and plot time against error.
     Sweep(SweepArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions { shell: clap_complete::Shell },
 }
 
 #[derive(clap::Args)]
@@ -84,7 +86,8 @@ struct AnimateArgs {
     /// Frames A..B (B exclusive); default: the scene's own range.
     #[arg(long)]
     frames: Option<String>,
-    /// Render only shard i of n (every n-th frame from A + i).
+    /// Render only shard i of n (every n-th frame from A + i), or `auto`:
+    /// i and n from a Slurm job array or a Kubernetes Indexed Job.
     #[arg(long)]
     shard: Option<String>,
     /// Skip frames whose image already exists (complete: files are renamed into place).
@@ -163,6 +166,16 @@ fn main() -> ExitCode {
         Command::Animate(args) => animate(args).map_err(Failure::from),
         Command::Compare(args) => compare_images(args),
         Command::Sweep(args) => run_sweep(args).map_err(Failure::from),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            clap_complete::generate(
+                shell,
+                &mut Cli::command(),
+                "wavetrace",
+                &mut std::io::stdout(),
+            );
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -294,6 +307,7 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
         None => animation.frames,
     };
     let shard = match &args.shard {
+        Some(s) if s.trim() == "auto" => sequence::shard_from_env(|k| std::env::var(k).ok())?,
         Some(s) => sequence::parse_shard(s)?,
         None => (0, 1),
     };

@@ -73,6 +73,68 @@ pub fn parse_shard(s: &str) -> Result<(u32, u32)> {
     Ok((i, n))
 }
 
+/// The environment variable that gives the shard count to a Kubernetes
+/// Indexed Job (which sets only the index): set it to the Job's
+/// `completions`.
+pub const SHARD_COUNT_VAR: &str = "WAVETRACE_SHARD_COUNT";
+
+/// `--shard auto`: shard i of n from the scheduler's environment, read
+/// through `var`:
+/// - Slurm job arrays: i = (`SLURM_ARRAY_TASK_ID` - `SLURM_ARRAY_TASK_MIN`)
+///   / step and n = `SLURM_ARRAY_TASK_COUNT`, or (`_MAX` - `_MIN`) / step
+///   + 1, step being `SLURM_ARRAY_TASK_STEP` (default 1);
+/// - Kubernetes Indexed Jobs: i = `JOB_COMPLETION_INDEX`, n =
+///   [`SHARD_COUNT_VAR`].
+pub fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<(u32, u32)> {
+    let num = |k: &str| -> Result<Option<u32>> {
+        match var(k) {
+            None => Ok(None),
+            Some(v) => v.trim().parse().map(Some).map_err(|_| {
+                Error::Settings(format!("--shard auto: {k}=`{v}` is not a whole number"))
+            }),
+        }
+    };
+    let check = |i: u32, n: u32, from: &str| {
+        if n == 0 || i >= n {
+            Err(Error::Settings(format!(
+                "--shard auto: {from} gives shard {i} of {n}, which does not exist"
+            )))
+        } else {
+            Ok((i, n))
+        }
+    };
+    if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+        let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+        let n = match (num("SLURM_ARRAY_TASK_COUNT")?, num("SLURM_ARRAY_TASK_MAX")?) {
+            (Some(count), _) => count,
+            (None, Some(max)) if max >= min => (max - min) / step + 1,
+            _ => {
+                return Err(Error::Settings(
+                    "--shard auto: SLURM_ARRAY_TASK_ID is set but neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX".into(),
+                ));
+            }
+        };
+        let i = id.checked_sub(min).ok_or_else(|| {
+            Error::Settings(format!(
+                "--shard auto: SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"
+            ))
+        })? / step;
+        return check(i, n, "Slurm");
+    }
+    if let Some(i) = num("JOB_COMPLETION_INDEX")? {
+        let n = num(SHARD_COUNT_VAR)?.ok_or_else(|| {
+            Error::Settings(format!(
+                "--shard auto: JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job) but {SHARD_COUNT_VAR} is not: set it to the Job's completions"
+            ))
+        })?;
+        return check(i, n, "Kubernetes");
+    }
+    Err(Error::Settings(
+        "--shard auto: no scheduler found (neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set); give --shard i/n".into(),
+    ))
+}
+
 /// The frames of `start..end` that shard `i` of `n` renders: every n-th,
 /// starting at `start + i`. The n shards together cover each frame once.
 pub fn shard_frames((start, end): (u32, u32), (i, n): (u32, u32)) -> impl Iterator<Item = u32> {
@@ -230,6 +292,58 @@ mod tests {
         assert_eq!(parse_shard("1/3").unwrap(), (1, 3));
         assert!(parse_shard("3/3").is_err() && parse_shard("0/0").is_err());
         let mut all: Vec<u32> = (0..3).flat_map(|i| shard_frames((2, 13), (i, 3))).collect();
+        // --shard auto from schedulers' environments.
+        let env = |pairs: &[(&'static str, &'static str)]| {
+            let pairs = pairs.to_vec();
+            move |k: &str| {
+                pairs
+                    .iter()
+                    .find(|(n, _)| *n == k)
+                    .map(|(_, v)| v.to_string())
+            }
+        };
+        let slurm = [
+            ("SLURM_ARRAY_TASK_ID", "7"),
+            ("SLURM_ARRAY_TASK_MIN", "5"),
+            ("SLURM_ARRAY_TASK_MAX", "8"),
+        ];
+        assert_eq!(shard_from_env(env(&slurm)).unwrap(), (2, 4));
+        let stepped = [
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "0"),
+            ("SLURM_ARRAY_TASK_MAX", "6"),
+            ("SLURM_ARRAY_TASK_STEP", "2"),
+        ];
+        assert_eq!(shard_from_env(env(&stepped)).unwrap(), (2, 4));
+        let counted = [
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ];
+        assert_eq!(shard_from_env(env(&counted)).unwrap(), (2, 3));
+        let k8s = [
+            ("JOB_COMPLETION_INDEX", "1"),
+            ("WAVETRACE_SHARD_COUNT", "4"),
+        ];
+        assert_eq!(shard_from_env(env(&k8s)).unwrap(), (1, 4));
+        let no_count = [("JOB_COMPLETION_INDEX", "1")];
+        assert!(
+            shard_from_env(env(&no_count))
+                .unwrap_err()
+                .to_string()
+                .contains("WAVETRACE_SHARD_COUNT")
+        );
+        assert!(
+            shard_from_env(env(&[]))
+                .unwrap_err()
+                .to_string()
+                .contains("no scheduler")
+        );
+        let past = [
+            ("JOB_COMPLETION_INDEX", "4"),
+            ("WAVETRACE_SHARD_COUNT", "4"),
+        ];
+        assert!(shard_from_env(env(&past)).is_err());
         all.sort();
         assert_eq!(all, (2..13).collect::<Vec<_>>());
     }

@@ -532,3 +532,108 @@ fn a_camera_on_an_animated_gltf_node_moves_with_it() {
         );
     }
 }
+
+#[test]
+fn shard_auto_reads_slurm_and_kubernetes_and_refuses_without_them() {
+    let whole = scratch("auto-whole");
+    animate(&whole, &[]);
+    let sharded = scratch("auto-sharded");
+    let pattern = sharded.join("f_####.png");
+    let orbit = orbit();
+    let shard = |env: &[(&str, &str)]| {
+        let mut c = bin();
+        c.args([
+            "animate".as_ref(),
+            orbit.as_os_str(),
+            "-o".as_ref(),
+            pattern.as_os_str(),
+        ])
+        .args([
+            "--width", "48", "--height", "36", "--frames", "0..8", "--shard", "auto",
+        ]);
+        for k in [
+            "SLURM_ARRAY_TASK_ID",
+            "SLURM_ARRAY_TASK_MIN",
+            "SLURM_ARRAY_TASK_MAX",
+            "SLURM_ARRAY_TASK_COUNT",
+            "SLURM_ARRAY_TASK_STEP",
+            "JOB_COMPLETION_INDEX",
+            "WAVETRACE_SHARD_COUNT",
+        ] {
+            c.env_remove(k);
+        }
+        c.envs(env.iter().copied()).output().unwrap()
+    };
+    // A Slurm array 1-2 and a Kubernetes index 0 of 3 between them: shards
+    // 0, 1 and 2 of 3.
+    for env in [
+        vec![
+            ("SLURM_ARRAY_TASK_ID", "1"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "3"),
+        ],
+        vec![
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ],
+        vec![
+            ("JOB_COMPLETION_INDEX", "1"),
+            ("WAVETRACE_SHARD_COUNT", "3"),
+        ],
+    ] {
+        let o = shard(&env);
+        assert!(
+            o.status.success(),
+            "{env:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    assert_eq!(files(&sharded), files(&whole));
+    let o = shard(&[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("no scheduler") && err.contains("--shard i/n"),
+        "{err}"
+    );
+}
+
+#[test]
+fn gnu_parallel_over_three_shards_writes_every_frame_once() {
+    if Command::new("parallel").arg("--version").output().is_err() {
+        eprintln!("notice: GNU parallel is not installed (.ci/run installs it); skipping");
+        return;
+    }
+    let whole = scratch("parallel-whole");
+    animate(&whole, &[]);
+    let dir = scratch("parallel");
+    let pattern = dir.join("f_####.png");
+    // The README's line, with the test's size and frames.
+    let o = Command::new("parallel")
+        .args(["--halt", "now,fail=1", "-j", "3"])
+        .arg(env!("CARGO_BIN_EXE_wavetrace"))
+        .args([
+            "animate".as_ref(),
+            orbit().as_os_str(),
+            "-o".as_ref(),
+            pattern.as_os_str(),
+        ])
+        .args([
+            "--width", "48", "--height", "36", "--frames", "0..8", "--shard", "{}/3", ":::", "0",
+            "1", "2",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // Each frame written exactly once across the three runs, and the same
+    // files as one unsharded run.
+    let mut written: Vec<&str> = err
+        .lines()
+        .filter(|l| l.trim_start().starts_with("frame"))
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .collect();
+    written.sort();
+    assert_eq!(written, ["0", "1", "2", "3", "4", "5", "6", "7"], "{err}");
+    assert_eq!(files(&dir), files(&whole));
+}

@@ -510,3 +510,30 @@ fn a_frame_too_large_for_memory_is_refused_before_allocating() {
     assert!(start.elapsed().as_secs() < 10, "it tried first");
     assert!(!dir.join("x.png").exists());
 }
+
+#[test]
+fn shell_completions_cover_every_subcommand() {
+    for shell in ["bash", "zsh", "fish"] {
+        let o = bin().args(["completions", shell]).output().unwrap();
+        let script = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success(), "{shell}");
+        for word in [
+            "wavetrace",
+            "render",
+            "animate",
+            "compare",
+            "sweep",
+            "tonemap",
+        ] {
+            assert!(script.contains(word), "{shell}: no {word}");
+        }
+    }
+    assert!(
+        !bin()
+            .args(["completions", "cmd.exe"])
+            .output()
+            .unwrap()
+            .status
+            .success()
+    );
+}
