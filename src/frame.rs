@@ -116,6 +116,14 @@ impl fmt::Display for Summary<'_> {
             plan.lights.len(),
             plan.dark_lights
         )?;
+        if frame.accel.dropped_instances > 0 {
+            writeln!(
+                f,
+                "warning: {} instances left out: their bounds are not finite or reach past {:e}",
+                frame.accel.dropped_instances,
+                crate::systems::accel::MAX_RENDER_EXTENT
+            )?;
+        }
         writeln!(f, "{}", frame.stats)?;
         write!(f, "{:.2} Mrays/s", frame.mrays_per_second())
     }

@@ -89,13 +89,14 @@ impl Animation {
     }
 
     /// A glTF clip of `duration` seconds as an animation: [`GLTF_FPS`],
-    /// frames 0 to the one at or after its last key, inclusive.
-    pub fn gltf_clip(tracks: Vec<Track>, duration: f64) -> Self {
-        Self {
+    /// frames 0 to the one at or after its last key, inclusive; `None` when
+    /// that is past [`crate::scene::limits::MAX_FRAMES`].
+    pub fn gltf_clip(tracks: Vec<Track>, duration: f64) -> Option<Self> {
+        Some(Self {
             fps: GLTF_FPS,
-            frames: (0, (duration * GLTF_FPS).ceil() as u32 + 1),
+            frames: (0, crate::scene::limits::frame_count(duration, GLTF_FPS)?),
             tracks,
-        }
+        })
     }
 }
 

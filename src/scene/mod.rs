@@ -11,6 +11,7 @@ pub mod animation;
 pub mod components;
 pub mod files;
 pub mod gltf;
+pub mod limits;
 pub mod meshfile;
 pub mod ron;
 pub mod standalone;

@@ -45,8 +45,18 @@ pub fn gltf_scene(path: &Path, animation: Option<&str>) -> Result<Scene> {
         GlobalTransform(DAffine3::IDENTITY),
     ));
     let mut imported = spawn_gltf(&mut world, &file, None, root, None)?;
-    let clip = gltf_animation(&file, &mut imported, animation)?
-        .map(|(tracks, duration)| Animation::gltf_clip(tracks, duration));
+    let clip = match gltf_animation(&file, &mut imported, animation)? {
+        None => None,
+        Some((tracks, duration)) => Some(Animation::gltf_clip(tracks, duration).ok_or_else(
+            || Error::Gltf {
+                file: path.to_path_buf(),
+                message: format!(
+                    "its animation lasts {duration} s, past the limit of {} frames at 24 fps",
+                    crate::scene::limits::MAX_FRAMES
+                ),
+            },
+        )?),
+    };
     spawn_lights(&mut world, &imported.lights);
 
     // A model's lights come in photometric units and its materials were

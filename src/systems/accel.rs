@@ -26,7 +26,16 @@ pub struct AccelStats {
     pub blas_time: Duration,
     pub tlas_instances: u32,
     pub tlas_time: Duration,
+    /// Instances left out of the frame because their bounds in render
+    /// space are not finite or reach past [`MAX_RENDER_EXTENT`] (a
+    /// transform hierarchy multiplying in-range values past what f32 BVH
+    /// arithmetic holds).
+    pub dropped_instances: u32,
 }
+
+/// Largest coordinate of an instance's bounds in render space: the BVH
+/// builder squares extents, and (2e15)^2 is far inside f32.
+pub const MAX_RENDER_EXTENT: f32 = 1e15;
 
 impl AccelStats {
     pub fn total_time(&self) -> Duration {
@@ -178,7 +187,14 @@ pub fn sync_accel(world: &mut World, origin: DVec3, params: BvhBuildParams) -> A
     for (entity, shape, global) in world.query::<(Entity, &Shape, &GlobalTransform)>().iter() {
         match local_bounds(shape, world) {
             Some(local) => {
-                boxes.push(transformed_bounds(local, &(to_render * global.0)));
+                let b = transformed_bounds(local, &(to_render * global.0));
+                let lo = b.min.abs().max_element();
+                let hi = b.max.abs().max_element();
+                if !(lo <= MAX_RENDER_EXTENT && hi <= MAX_RENDER_EXTENT) {
+                    stats.dropped_instances += 1;
+                    continue;
+                }
+                boxes.push(b);
                 bounded.push(entity);
             }
             None => unbounded.push(entity),

@@ -3,7 +3,7 @@
 
 use glam::{DQuat, DVec3};
 
-use super::{GltfFile, Imported, err};
+use super::{GltfFile, Imported, accessors, err};
 use crate::error::Result;
 use crate::scene::animation::{Interpolation, Keys, Property, Target, Track};
 
@@ -46,6 +46,22 @@ pub fn gltf_animation(
         let Some(&entity) = imported.nodes.get(&node.index()) else {
             continue; // a node outside the rendered scene
         };
+        let what = |s: &str| format!("animation channel {} {s}", channel.index());
+        let sampler = channel.sampler();
+        accessors::check(
+            file,
+            &sampler.input(),
+            &what("times"),
+            &accessors::KEY_TIMES,
+        )?;
+        let allowed = match channel.target().property() {
+            gltf::animation::Property::Translation | gltf::animation::Property::Scale => {
+                &accessors::TRANSLATION
+            }
+            gltf::animation::Property::Rotation => &accessors::ROTATION,
+            gltf::animation::Property::MorphTargetWeights => &accessors::KEY_TIMES,
+        };
+        accessors::check(file, &sampler.output(), &what("values"), allowed)?;
         let reader = channel.reader(|b| file.buffers.get(b.index()).map(|d| d.as_slice()));
         let times: Vec<f64> = reader
             .read_inputs()
@@ -104,7 +120,11 @@ pub fn gltf_animation(
             }
         };
         let per_key = if cubic { 3 } else { 1 };
-        if values.len() != times.len() * per_key || values.iter().flatten().any(|c| !c.is_finite())
+        if values.len() != times.len() * per_key
+            || values
+                .iter()
+                .flatten()
+                .any(|&c| !crate::scene::limits::in_range(c))
         {
             return Err(err(
                 path,

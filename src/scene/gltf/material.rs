@@ -139,6 +139,27 @@ impl Importer<'_> {
             return Ok(cached.clone());
         }
         let path = &self.file.path;
+        // `Image::source` panics on an image with neither a URI nor a
+        // buffer view, or a buffer view without a MIME type.
+        let json = &self.file.doc.as_json().images[image.index()];
+        match (&json.uri, &json.buffer_view, &json.mime_type) {
+            (None, None, _) => {
+                return Err(err(
+                    path,
+                    format!("image {} has neither a uri nor a bufferView", image.index()),
+                ));
+            }
+            (_, Some(_), None) => {
+                return Err(err(
+                    path,
+                    format!(
+                        "image {} is in a bufferView but has no mimeType",
+                        image.index()
+                    ),
+                ));
+            }
+            _ => {}
+        }
         let bytes: Vec<u8> = match image.source() {
             gltf::image::Source::View { view, .. } => {
                 let buf = &self.file.buffers[view.buffer().index()];

@@ -5,11 +5,40 @@
 use glam::{Vec2, Vec3, Vec4};
 use hecs::{Entity, World};
 
-use super::{Importer, err};
+use super::{Importer, accessors, err};
 use crate::error::Result;
 use crate::scene::components::{MeshGeometry, Name};
+use crate::scene::limits::{MAX_MAGNITUDE, in_range};
 
 impl Importer<'_> {
+    /// Checks every accessor a primitive's readers will read.
+    fn check_attributes(&self, prim: &gltf::Primitive, mesh_name: &str) -> Result<()> {
+        use gltf::Semantic;
+        let what = |s: &str| format!("{mesh_name} primitive {} {s}", prim.index());
+        let position = prim
+            .get(&Semantic::Positions)
+            .ok_or_else(|| err(&self.file.path, format!("{} is missing", what("POSITION"))))?;
+        accessors::check(
+            self.file,
+            &position,
+            &what("POSITION"),
+            &accessors::POSITION,
+        )?;
+        if let Some(a) = prim.indices() {
+            accessors::check(self.file, &a, &what("indices"), &accessors::INDICES)?;
+        }
+        for (semantic, a) in prim.attributes() {
+            let allowed = match semantic {
+                Semantic::Normals => &accessors::NORMAL,
+                Semantic::TexCoords(_) => &accessors::TEXCOORD,
+                Semantic::Colors(_) => &accessors::COLOR,
+                _ => continue,
+            };
+            accessors::check(self.file, &a, &what(&semantic.to_string()), allowed)?;
+        }
+        Ok(())
+    }
+
     /// Builds a mesh entity from every triangle primitive of `mesh`;
     /// `None` when it has no triangles.
     pub(super) fn mesh(
@@ -42,6 +71,7 @@ impl Importer<'_> {
                 ));
                 continue;
             }
+            self.check_attributes(&prim, &mesh_name)?;
             let reader = prim.reader(|b| self.file.buffers.get(b.index()).map(|d| d.as_slice()));
             let positions: Vec<Vec3> = reader
                 .read_positions()
@@ -53,11 +83,23 @@ impl Importer<'_> {
                 })?
                 .map(Vec3::from)
                 .collect();
-            if positions.iter().any(|p| !p.is_finite()) {
+            if let Some(p) = positions.iter().find(|p| !p.is_finite()) {
                 return Err(err(
                     path,
                     format!(
-                        "{mesh_name} primitive {} has non-finite positions",
+                        "{mesh_name} primitive {} has a non-finite position {p}",
+                        prim.index()
+                    ),
+                ));
+            }
+            if let Some(p) = positions
+                .iter()
+                .find(|p| !p.as_dvec3().to_array().iter().all(|&c| in_range(c)))
+            {
+                return Err(err(
+                    path,
+                    format!(
+                        "{mesh_name} primitive {} has a position {p} beyond the limit of {MAX_MAGNITUDE:e}",
                         prim.index()
                     ),
                 ));
@@ -105,10 +147,26 @@ impl Importer<'_> {
                     material_slots.len() - 1
                 }
             } as u32;
+            // Every attribute must give one value per position.
+            let counted = |what: &str, got: usize| {
+                if got == n {
+                    Ok(())
+                } else {
+                    Err(err(
+                        path,
+                        format!(
+                            "{mesh_name} primitive {}: {what} has {got} values for {n} positions",
+                            prim.index()
+                        ),
+                    ))
+                }
+            };
             match reader.read_normals() {
                 Some(it) => {
                     any_normals = true;
+                    let before = normals.len();
                     normals.extend(it.map(Vec3::from));
+                    counted("NORMAL", normals.len() - before)?;
                 }
                 None => normals.extend(std::iter::repeat_n(Vec3::ZERO, n)),
             }
@@ -119,7 +177,9 @@ impl Importer<'_> {
                 match reader.read_tex_coords(set as u32) {
                     Some(it) => {
                         *any = true;
+                        let before = dst.len();
                         dst.extend(it.into_f32().map(Vec2::from));
+                        counted(&format!("TEXCOORD_{set}"), dst.len() - before)?;
                     }
                     None => dst.extend(std::iter::repeat_n(Vec2::ZERO, n)),
                 }
@@ -127,7 +187,9 @@ impl Importer<'_> {
             match reader.read_colors(0) {
                 Some(it) => {
                     any_colors = true;
+                    let before = colors.len();
                     colors.extend(it.into_rgba_f32().map(Vec4::from));
+                    counted("COLOR_0", colors.len() - before)?;
                 }
                 None => colors.extend(std::iter::repeat_n(Vec4::ONE, n)),
             }

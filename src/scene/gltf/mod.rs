@@ -12,6 +12,7 @@
 //! instancing, cameras, lights), [`mesh`], [`material`] (materials,
 //! textures, images), [`animation`].
 
+mod accessors;
 mod animation;
 mod material;
 mod mesh;
@@ -123,6 +124,7 @@ pub fn spawn_gltf(
         materials: HashMap::new(),
         images: HashMap::new(),
         material_override,
+        spawned: 0,
         out: Imported::default(),
     };
     let rest = world
@@ -146,5 +148,12 @@ struct Importer<'a> {
     materials: HashMap<Option<usize>, Entity>,
     images: HashMap<usize, Image>,
     material_override: Option<Entity>,
+    /// Node entities spawned so far: a node graph that lists a child under
+    /// several parents (a DAG) spawns it once per path.
+    spawned: usize,
     out: Imported,
 }
+
+/// Most node entities one import may spawn, counting every path through a
+/// graph that shares children.
+pub const MAX_NODE_INSTANCES: usize = 1_000_000;

@@ -4,16 +4,38 @@
 use glam::{DAffine3, DQuat, DVec3, Vec3};
 use hecs::{Entity, World};
 
-use super::{GltfCamera, Importer, err};
+use super::{GltfCamera, Importer, accessors, err};
 use crate::error::Result;
 use crate::light::Light;
 use crate::scene::components::{
     GlobalTransform, MaterialRef, MaterialSlots, Name, Parent, Shape, Transform,
 };
+use crate::scene::limits::{MAX_MAGNITUDE, in_range};
 
 /// Luminous efficacy used to turn glTF's photometric light units into
 /// radiometric ones.
 pub const LUMENS_PER_WATT: f32 = 683.0;
+
+/// Refuses a transform that is non-finite, has a zero-length rotation, or
+/// has a translation or scale beyond the limit.
+fn check_transform(path: &std::path::Path, what: &str, t: &Transform) -> Result<()> {
+    if !(t.translation.is_finite() && t.rotation.is_finite() && t.scale.is_finite()) {
+        return Err(err(path, format!("{what} has a non-finite transform")));
+    }
+    let big = t
+        .translation
+        .to_array()
+        .iter()
+        .chain(&t.scale.to_array())
+        .any(|&c| !in_range(c));
+    if big {
+        return Err(err(
+            path,
+            format!("{what} has a translation or scale beyond the limit of {MAX_MAGNITUDE:e}"),
+        ));
+    }
+    Ok(())
+}
 
 impl Importer<'_> {
     pub(super) fn node(
@@ -23,6 +45,16 @@ impl Importer<'_> {
         (parent, parent_rest): (Entity, DAffine3),
         depth: usize,
     ) -> Result<()> {
+        self.spawned += 1;
+        if self.spawned > super::MAX_NODE_INSTANCES {
+            return Err(err(
+                &self.file.path,
+                format!(
+                    "its node graph expands to more than {} nodes (children shared by several parents count once per path)",
+                    super::MAX_NODE_INSTANCES
+                ),
+            ));
+        }
         if depth > 256 {
             return Err(err(
                 &self.file.path,
@@ -36,15 +68,11 @@ impl Importer<'_> {
                 .normalize(),
             scale: DVec3::new(s[0] as f64, s[1] as f64, s[2] as f64),
         };
-        if !(transform.translation.is_finite()
-            && transform.rotation.is_finite()
-            && transform.scale.is_finite())
-        {
-            return Err(err(
-                &self.file.path,
-                format!("node {} has a non-finite transform", node.index()),
-            ));
-        }
+        check_transform(
+            &self.file.path,
+            &format!("node {}", node.index()),
+            &transform,
+        )?;
         let name = node
             .name()
             .map_or_else(|| format!("node {}", node.index()), str::to_string);
@@ -149,6 +177,17 @@ impl Importer<'_> {
                         format!("EXT_mesh_gpu_instancing {name}: no accessor {index}"),
                     )
                 })?;
+            let allowed = if n == 4 {
+                &accessors::INSTANCE_ROTATION
+            } else {
+                &accessors::TRANSLATION
+            };
+            accessors::check(
+                self.file,
+                &accessor,
+                &format!("EXT_mesh_gpu_instancing {name}"),
+                allowed,
+            )?;
             let get = |b: gltf::Buffer| self.file.buffers.get(b.index()).map(|d| d.as_slice());
             let values: Option<Vec<Vec<f32>>> = match n {
                 3 => gltf::accessor::Iter::<[f32; 3]>::new(accessor, get)
@@ -171,7 +210,8 @@ impl Importer<'_> {
             .filter_map(|v| v.as_ref().map(Vec::len))
             .max()
             .unwrap_or(0);
-        Ok((0..count)
+        let path = &self.file.path;
+        (0..count)
             .map(|i| {
                 let v3 = |v: &Option<Vec<Vec<f32>>>, d: f64| {
                     v.as_ref()
@@ -180,19 +220,28 @@ impl Importer<'_> {
                             DVec3::new(x[0] as f64, x[1] as f64, x[2] as f64)
                         })
                 };
-                Transform {
-                    translation: v3(&t, 0.0),
-                    rotation: r
-                        .as_ref()
-                        .and_then(|v| v.get(i))
-                        .map_or(DQuat::IDENTITY, |x| {
-                            DQuat::from_xyzw(x[0] as f64, x[1] as f64, x[2] as f64, x[3] as f64)
-                                .normalize()
-                        }),
-                    scale: v3(&s, 1.0),
+                let what = format!("EXT_mesh_gpu_instancing instance {i}");
+                let q = r
+                    .as_ref()
+                    .and_then(|v| v.get(i))
+                    .map_or(DQuat::IDENTITY, |x| {
+                        DQuat::from_xyzw(x[0] as f64, x[1] as f64, x[2] as f64, x[3] as f64)
+                    });
+                if !(q.length() > 1e-6) {
+                    return Err(err(
+                        path,
+                        format!("{what} has a zero or non-finite rotation"),
+                    ));
                 }
+                let tr = Transform {
+                    translation: v3(&t, 0.0),
+                    rotation: q.normalize(),
+                    scale: v3(&s, 1.0),
+                };
+                check_transform(path, &what, &tr)?;
+                Ok(tr)
             })
-            .collect())
+            .collect()
     }
 
     fn attach_mesh(&mut self, world: &mut World, entity: Entity, mesh: &gltf::Mesh) -> Result<()> {

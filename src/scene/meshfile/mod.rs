@@ -16,6 +16,7 @@ use super::components::{
 };
 use crate::error::{Error, Result};
 use crate::material::Material;
+use crate::scene::limits::{MAX_MAGNITUDE, in_range};
 
 /// A mesh file's contents.
 pub struct MeshFile {
@@ -63,6 +64,16 @@ fn check(path: &Path, g: &MeshGeometry) -> Result<()> {
     }
     if let Some(i) = g.positions.iter().position(|p| !p.is_finite()) {
         return Err(err(path, format!("vertex {i} has a non-finite position")));
+    }
+    if let Some(i) = g
+        .positions
+        .iter()
+        .position(|p| !p.as_dvec3().to_array().iter().all(|&c| in_range(c)))
+    {
+        return Err(err(
+            path,
+            format!("vertex {i} lies beyond the limit of {MAX_MAGNITUDE:e}"),
+        ));
     }
     let n = g.positions.len();
     if let Some(t) = g

@@ -101,7 +101,7 @@ impl Validator<'_> {
             }
         };
         let transmit = match m.transmit {
-            Some(c) => self.colour(l, "transmit", c)?,
+            Some(c) => self.weight(l, "transmit", c)?,
             None => Vec3::ZERO,
         };
         let fresnel = m.fresnel.unwrap_or(false);
@@ -116,7 +116,7 @@ impl Validator<'_> {
             None => diffuse,
         };
         let reflect = match m.reflect {
-            Some(c) => self.colour(l, "reflect", c)?,
+            Some(c) => self.weight(l, "reflect", c)?,
             // With Fresnel on, reflection is weighted by F, untinted.
             None if fresnel => Vec3::ONE,
             None => Vec3::ZERO,

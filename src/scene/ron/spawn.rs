@@ -18,6 +18,7 @@ use crate::material::Material;
 use crate::scene::Scene;
 use crate::scene::animation::{Animation, Track};
 use crate::scene::components::{BaseLight, GlobalTransform, MaterialRef, Name};
+use crate::scene::limits::MAX_FRAMES;
 use crate::scene::{gltf, meshfile};
 
 /// What the objects section spawned besides plain objects.
@@ -84,10 +85,22 @@ impl Validator<'_> {
         if !objects.gltf_tracks.is_empty() {
             // glTF tracks join the scene's animation, or make one at the
             // glTF default of 24 fps over their length.
-            animation
-                .get_or_insert_with(|| Animation::gltf_clip(Vec::new(), objects.gltf_duration))
-                .tracks
-                .extend(objects.gltf_tracks);
+            if animation.is_none() {
+                let clip = Animation::gltf_clip(Vec::new(), objects.gltf_duration).ok_or_else(|| {
+                    self.err(
+                        Locus::Section("objects"),
+                        "animation",
+                        format!(
+                            "a glTF animation of {} s is past the limit of {MAX_FRAMES} frames at 24 fps",
+                            objects.gltf_duration
+                        ),
+                    )
+                })?;
+                animation = Some(clip);
+            }
+            if let Some(a) = &mut animation {
+                a.tracks.extend(objects.gltf_tracks);
+            }
         }
         Ok(Scene {
             world,

@@ -11,6 +11,7 @@ use super::locate::Locus;
 use super::validate::Validator;
 use crate::error::Result;
 use crate::scene::animation::{Animation, Interpolation, Keys, Property, Target, Track};
+use crate::scene::limits::{MAX_FRAMES, frame_count};
 
 impl Validator<'_> {
     pub fn animation(
@@ -178,7 +179,18 @@ impl Validator<'_> {
                 }
                 (s, e)
             }
-            None => (0, (last_time * fps).ceil() as u32 + 1),
+            None => {
+                let count = frame_count(last_time, fps).ok_or_else(|| {
+                    self.err(
+                        top,
+                        "fps",
+                        format!(
+                            "the last key at {last_time} s at {fps} frames per second is past the limit of {MAX_FRAMES} frames"
+                        ),
+                    )
+                })?;
+                (0, count)
+            }
         };
         Ok(Animation {
             fps,

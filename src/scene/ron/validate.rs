@@ -9,6 +9,7 @@ use glam::{DVec3, Vec3};
 use super::format::{Point3, Rgb};
 use super::locate::{Locator, Locus};
 use crate::error::{Error, Result};
+use crate::scene::limits::{MAX_MAGNITUDE, MAX_WEIGHT, in_range};
 
 /// Checks the values of one scene file.
 pub struct Validator<'a> {
@@ -27,11 +28,18 @@ impl Validator<'_> {
         }
     }
 
+    /// A finite number within the loader's limit ([`MAX_MAGNITUDE`]).
     pub fn finite(&self, locus: Locus, field: &str, x: f64) -> Result<f64> {
-        if x.is_finite() {
-            Ok(x)
-        } else {
+        if !x.is_finite() {
             Err(self.err(locus, field, format!("{x} is not a finite number")))
+        } else if !in_range(x) {
+            Err(self.err(
+                locus,
+                field,
+                format!("{x:e} is beyond the limit of {MAX_MAGNITUDE:e} on any number in a scene"),
+            ))
+        } else {
+            Ok(x)
         }
     }
 
@@ -59,6 +67,20 @@ impl Validator<'_> {
             }
         }
         Ok(Vec3::new(c.0, c.1, c.2))
+    }
+
+    /// A reflection or transmission weight: a colour of at most
+    /// [`MAX_WEIGHT`] per channel.
+    pub fn weight(&self, locus: Locus, field: &str, c: Rgb) -> Result<Vec3> {
+        let w = self.colour(locus, field, c)?;
+        if w.max_element() > MAX_WEIGHT {
+            return Err(self.err(
+                locus,
+                field,
+                format!("{} is above the limit of {MAX_WEIGHT} on a reflection or transmission weight (light would grow without bound over the bounces)", w.max_element()),
+            ));
+        }
+        Ok(w)
     }
 
     pub fn non_negative(&self, locus: Locus, field: &str, x: f32) -> Result<f32> {

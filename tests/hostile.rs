@@ -1,0 +1,207 @@
+//! Hostile and absurd input: every file below once crashed (exit 101),
+//! hung, or silently rendered something wrong. Each must now fail with a
+//! clear error naming the file and the field, or render correctly.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wavetrace-hostile-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Renders `scene` small with the binary; returns (exit code, stderr).
+fn render(scene: &Path, out: &Path) -> (Option<i32>, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_wavetrace"))
+        .arg("render")
+        .arg(scene)
+        .args(["--width", "16", "--height", "12", "-o"])
+        .arg(out)
+        .output()
+        .unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+const RON: &str = r#"Scene(
+    camera: (position: (0.0, 1.0, -6.0), look_at: (0.0, 0.5, 0.0)),
+    materials: { "m": (albedo: (0.5, 0.5, 0.5), reflect: (0.1, 0.1, 0.1)) },
+    lights: [ Point(position: (0.0, 4.0, -2.0), intensity: (9.0, 9.0, 9.0)) ],
+    objects: [
+        (name: "unit", shape: Sphere(radius: 1.0), material: "m"),
+        (name: "other", shape: Sphere(radius: 0.5), material: "m", transform: (translation: (2.0, 0.0, 0.0))),
+        (name: "tri", shape: Mesh(positions: [(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], indices: [0, 1, 2])),
+    ],
+    animation: (fps: 24.0, tracks: [
+        (target: Object("other"), property: Translation, keys: [(0.0, (2.0, 0.0, 0.0)), (1.0, (3.0, 0.0, 0.0))]),
+    ]),
+)"#;
+
+#[test]
+fn absurd_numbers_in_ron_scenes_are_refused_naming_the_field() {
+    let dir = scratch("ron");
+    let cases = [
+        ("Sphere(radius: 0.5)", "Sphere(radius: 1e38)", "radius"),
+        (
+            "translation: (2.0, 0.0, 0.0))),",
+            "translation: (1e19, 0.0, 0.0))),",
+            "transform.translation",
+        ),
+        (
+            "translation: (2.0, 0.0, 0.0))),",
+            "translation: (2.0, 0.0, 0.0), scale: (1e19, 1.0, 1.0))),",
+            "transform.scale",
+        ),
+        (
+            "(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]",
+            "(3.4e38, 0.0, 0.0), (0.0, 1.0, 0.0)]",
+            "positions",
+        ),
+        ("(1.0, (3.0, 0.0, 0.0))", "(1.0, (1e20, 0.0, 0.0))", "keys"),
+        (
+            "reflect: (0.1, 0.1, 0.1)",
+            "reflect: (1e38, 0.1, 0.1)",
+            "reflect",
+        ),
+        ("fps: 24.0", "fps: 1e300", "fps"),
+        ("(1.0, (3.0", "(1e11, (3.0", "fps"),
+    ];
+    for (from, to, field) in cases {
+        assert!(RON.contains(from), "{from}");
+        let scene = dir.join("bad.ron");
+        std::fs::write(&scene, RON.replacen(from, to, 1)).unwrap();
+        let out = dir.join("x.png");
+        let (code, err) = render(&scene, &out);
+        assert_eq!(code, Some(2), "{to}: {err}");
+        assert!(
+            err.contains("bad.ron:") && err.contains(&format!("field `{field}`")),
+            "{to}: {err}"
+        );
+        assert!(!err.contains("panicked") && !out.exists(), "{to}: {err}");
+    }
+}
+
+#[test]
+fn in_range_values_that_multiply_past_f32_are_left_out_not_crashed_on() {
+    // Radius 1e12 under a scale of 1e12: each value within the limit, the
+    // product 1e24 past what the BVH's f32 area arithmetic holds.
+    let dir = scratch("product");
+    let scene = dir.join("big.ron");
+    std::fs::write(
+        &scene,
+        RON.replacen(
+            r#"Sphere(radius: 0.5), material: "m", transform: (translation: (2.0, 0.0, 0.0))"#,
+            r#"Sphere(radius: 1e12), material: "m", transform: (translation: (2.0, 0.0, 0.0), scale: (1e12, 1e12, 1e12))"#,
+            1,
+        ),
+    )
+    .unwrap();
+    let out = dir.join("x.png");
+    let (code, err) = render(&scene, &out);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(err.contains("warning: 1 instances left out"), "{err}");
+    assert!(out.is_file());
+}
+
+/// A glTF quad (4 positions, 6 u16 indices, then 4 bytes of padding and
+/// 16 zero bytes that bufferView 2 names) with `edit` applied to its JSON;
+/// `first` replaces the first position's x.
+fn gltf_with(dir: &Path, name: &str, first: f32, edit: impl Fn(String) -> String) -> PathBuf {
+    let floats: [f32; 12] = [
+        first, -1.0, 0.0, 1.0, -1.0, 0.0, 1.0, 1.0, 0.0, -1.0, 1.0, 0.0,
+    ];
+    let mut bytes: Vec<u8> = floats.iter().flat_map(|f| f.to_le_bytes()).collect();
+    bytes.extend([0u16, 1, 2, 0, 2, 3].iter().flat_map(|i| i.to_le_bytes()));
+    bytes.extend([0u8; 20]);
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}, "indices": 1}}]}}],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]}},
+    {{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}}],
+  "bufferViews": [{{"buffer": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 12}},
+    {{"buffer": 0, "byteOffset": 64, "byteLength": 16}}],
+  "buffers": [{{"byteLength": 80, "uri": "data:application/octet-stream;base64,{}"}}]}}"#,
+        common::base64(&bytes)
+    );
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, edit(json)).unwrap();
+    path
+}
+
+fn gltf(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    gltf_with(dir, name, -1.0, edit)
+}
+
+#[test]
+fn hostile_gltf_files_are_refused_naming_what_is_wrong() {
+    let dir = scratch("gltf");
+    // The base file is fine.
+    let ok = gltf(&dir, "ok", |j| j);
+    assert!(wavetrace::load_scene(&ok).is_ok());
+    type Edit = Box<dyn Fn(String) -> String>;
+    let r = |a: &'static str, b: &'static str| -> Edit {
+        Box::new(move |j: String| j.replacen(a, b, 1))
+    };
+    let cases: Vec<(&str, Edit, &str)> = vec![
+        // Accessors of a type or layout the spec does not allow.
+        ("float_indices", r(r#""componentType": 5123, "count": 6"#, r#""componentType": 5126, "count": 3"#), "does not allow for"),
+        ("u32_texcoord", r(r#""POSITION": 0}"#, r#""POSITION": 0, "TEXCOORD_0": 2}"#).chain(r(r#""type": "SCALAR"}]"#, r#""type": "SCALAR"}, {"bufferView": 0, "componentType": 5125, "count": 4, "type": "VEC2"}]"#)), "TEXCOORD_0"),
+        ("vec2_color", r(r#""POSITION": 0}"#, r#""POSITION": 0, "COLOR_0": 2}"#).chain(r(r#""type": "SCALAR"}]"#, r#""type": "SCALAR"}, {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC2"}]"#)), "COLOR_0"),
+        ("stride_4", r(r#"{"buffer": 0, "byteLength": 48}"#, r#"{"buffer": 0, "byteLength": 48, "byteStride": 4}"#), "byteStride 4"),
+        ("no_position", r(r#""attributes": {"POSITION": 0}"#, r#""attributes": {}"#), "POSITION"),
+        ("few_normals", r(r#""POSITION": 0}"#, r#""POSITION": 0, "NORMAL": 2}"#).chain(r(r#""type": "SCALAR"}]"#, r#""type": "SCALAR"}, {"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"}]"#)), "NORMAL has 2 values for 4"),
+        ("long_indices", r(r#""componentType": 5123, "count": 6"#, r#""componentType": 5123, "count": 9"#), "do not fit"),
+        ("sparse_huge", r(r#"{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}"#, r#"{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}, {"componentType": 5126, "count": 4294967295, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0], "sparse": {"count": 1, "indices": {"bufferView": 1, "componentType": 5123}, "values": {"bufferView": 0}}}"#).chain(r(r#""POSITION": 0}"#, r#""POSITION": 2}"#)), "no buffer view behind them"),
+        // Absurd values.
+        ("huge_scale", r(r#""nodes": [{"mesh": 0}]"#, r#""nodes": [{"mesh": 0, "scale": [3.4e38, 1, 1]}]"#), "beyond the limit"),
+        ("zero_quaternion", r(r#""nodes": [{"mesh": 0}]"#, r#""extensionsUsed": ["EXT_mesh_gpu_instancing"], "nodes": [{"mesh": 0, "extensions": {"EXT_mesh_gpu_instancing": {"attributes": {"ROTATION": 2}}}}]"#).chain(r(r#""type": "SCALAR"}]"#, r#""type": "SCALAR"}, {"bufferView": 2, "componentType": 5126, "count": 1, "type": "VEC4"}]"#)), "zero or non-finite rotation"),
+        ("dag", Box::new(|j: String| {
+            // 24 levels, each listing the next twice: 2^24 paths.
+            let mut nodes: Vec<String> = (0..24).map(|i| format!(r#"{{"children": [{0}, {0}]}}"#, i + 1)).collect();
+            nodes.push(r#"{"mesh": 0}"#.into());
+            j.replacen(r#""nodes": [{"mesh": 0}]"#, &format!(r#""nodes": [{}]"#, nodes.join(", ")), 1)
+        }), "node graph expands"),
+        ("no_image_source", r(r#""nodes": [{"mesh": 0}]"#, r#""nodes": [{"mesh": 0}], "images": [{}], "textures": [{"source": 0}], "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]"#).chain(r(r#""indices": 1}"#, r#""indices": 1, "material": 0}"#)), "image 0"),
+        ("image_without_mime", r(r#""nodes": [{"mesh": 0}]"#, r#""nodes": [{"mesh": 0}], "images": [{"bufferView": 0}], "textures": [{"source": 0}], "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]"#).chain(r(r#""indices": 1}"#, r#""indices": 1, "material": 0}"#)), "image 0"),
+    ];
+    let huge: (&str, Edit, &str) = (
+        "huge_position",
+        r(r#""min": [-1, -1, 0]"#, r#""min": [-1, -1, 0]"#),
+        "beyond the limit",
+    );
+    for (i, (name, edit, needle)) in cases.into_iter().chain([huge]).enumerate() {
+        let first = if name == "huge_position" {
+            3.4e38
+        } else {
+            -1.0
+        };
+        let _ = i;
+        let path = gltf_with(&dir, name, first, edit);
+        let out = dir.join("x.png");
+        let (code, err) = render(&path, &out);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(
+            err.contains(&format!("{name}.gltf")) && err.contains(needle),
+            "{name}: {err}"
+        );
+        assert!(!err.contains("panicked") && !out.exists(), "{name}: {err}");
+    }
+}
+
+trait Chain {
+    fn chain(self, next: Box<dyn Fn(String) -> String>) -> Box<dyn Fn(String) -> String>;
+}
+
+impl Chain for Box<dyn Fn(String) -> String> {
+    fn chain(self, next: Box<dyn Fn(String) -> String>) -> Box<dyn Fn(String) -> String> {
+        Box::new(move |j| next(self(j)))
+    }
+}
