@@ -205,3 +205,49 @@ impl Chain for Box<dyn Fn(String) -> String> {
         Box::new(move |j| next(self(j)))
     }
 }
+
+#[cfg(unix)]
+#[test]
+fn symlinks_and_special_files_named_by_a_model_are_refused() {
+    let dir = scratch("links");
+    let model = dir.join("model");
+    std::fs::create_dir_all(&model).unwrap();
+    std::fs::write(dir.join("secret.txt"), "TOP SECRET").unwrap();
+    let with_uri = |name: &str, uri: &str| {
+        let base = gltf(&model, "base", |j| j);
+        let text = std::fs::read_to_string(&base).unwrap();
+        let start = text.find("data:application").unwrap();
+        let end = start + text[start..].find('"').unwrap();
+        let path = model.join(format!("{name}.gltf"));
+        std::fs::write(&path, format!("{}{uri}{}", &text[..start], &text[end..])).unwrap();
+        path
+    };
+    std::os::unix::fs::symlink(dir.join("secret.txt"), model.join("escape.bin")).unwrap();
+    std::os::unix::fs::symlink(&dir, model.join("tree")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", model.join("zero.bin")).unwrap();
+    let fifo = model.join("fifo.bin");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    for (name, uri, needle) in [
+        ("escape", "escape.bin", "outside the model's folder"),
+        ("tree", "tree/secret.txt", "outside the model's folder"),
+        ("zero", "zero.bin", "outside the model's folder"),
+        ("fifo", "fifo.bin", "not a regular file"),
+    ] {
+        let path = with_uri(name, uri);
+        let start = std::time::Instant::now();
+        let out = dir.join("x.png");
+        let (code, err) = render(&path, &out);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(
+            err.contains(needle) && !err.contains("TOP SECRET"),
+            "{name}: {err}"
+        );
+        assert!(start.elapsed().as_secs() < 10, "{name}: it hung");
+    }
+}

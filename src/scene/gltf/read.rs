@@ -7,11 +7,11 @@ use std::path::Path;
 
 use super::{GltfFile, SUPPORTED_EXTENSIONS, err};
 use crate::error::{Error, Result};
-use crate::scene::files::inside_folder;
+use crate::scene::files::{inside_folder, read_inside, read_regular};
 
 /// Reads, parses and validates a .gltf or .glb file and loads its buffers.
 pub fn read_gltf(path: &Path) -> Result<GltfFile> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+    let bytes = read_regular(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -100,8 +100,7 @@ pub(super) fn resolve_uri(file: &Path, dir: &Path, uri: &str) -> Result<Vec<u8>>
     let decoded =
         percent_decode(uri).ok_or_else(|| err(file, format!("URI `{uri}` has a bad %-escape")))?;
     let rel = inside_folder(&decoded).map_err(|why| err(file, format!("URI `{uri}` {why}")))?;
-    let full = dir.join(&rel);
-    std::fs::read(&full).map_err(|e| err(file, format!("URI `{uri}` ({}): {e}", full.display())))
+    read_inside(dir, &rel).map_err(|why| err(file, format!("URI `{uri}`: {why}")))
 }
 
 fn percent_decode(s: &str) -> Option<String> {

@@ -3,7 +3,6 @@
 //! index), MTL materials mapped to Whitted weights. Material libraries
 //! must lie inside the OBJ file's folder.
 
-use std::io::BufReader;
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
@@ -12,11 +11,11 @@ use super::{MeshFile, err, luminance};
 use crate::error::Result;
 use crate::material::{Albedo, Material};
 use crate::scene::components::MeshGeometry;
-use crate::scene::files::inside_folder;
+use crate::scene::files::{inside_folder, read_inside, read_regular};
 
 /// Reads an OBJ file and the MTL files it names.
 pub fn read_obj(path: &Path) -> Result<MeshFile> {
-    let file = std::fs::File::open(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let file = read_regular(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let options = tobj::LoadOptions {
         single_index: true,
@@ -26,7 +25,7 @@ pub fn read_obj(path: &Path) -> Result<MeshFile> {
     };
     let refused = std::cell::RefCell::new(Vec::new());
     let (models, materials) =
-        tobj::load_obj_buf(&mut BufReader::new(file), &options, |name: &Path| {
+        tobj::load_obj_buf(&mut std::io::Cursor::new(file), &options, |name: &Path| {
             let name = name.to_string_lossy();
             let rel = inside_folder(&name).map_err(|why| {
                 refused
@@ -34,9 +33,13 @@ pub fn read_obj(path: &Path) -> Result<MeshFile> {
                     .push(format!("material library `{name}` {why}"));
                 tobj::LoadError::OpenFileFailed
             })?;
-            let f =
-                std::fs::File::open(dir.join(rel)).map_err(|_| tobj::LoadError::OpenFileFailed)?;
-            tobj::load_mtl_buf(&mut BufReader::new(f))
+            let bytes = read_inside(dir, &rel).map_err(|why| {
+                refused
+                    .borrow_mut()
+                    .push(format!("material library `{name}`: {why}"));
+                tobj::LoadError::OpenFileFailed
+            })?;
+            tobj::load_mtl_buf(&mut std::io::Cursor::new(bytes))
         })
         .map_err(|e| err(path, format!("not a readable OBJ file: {e}")))?;
     if let Some(why) = refused.borrow().first() {

@@ -3,7 +3,6 @@
 //! `face` element's `vertex_indices` (or `vertex_index`) lists, polygons
 //! fan-triangulated.
 
-use std::io::BufReader;
 use std::path::Path;
 
 use glam::Vec3;
@@ -13,6 +12,7 @@ use ply_rs_bw::ply::{DefaultElement, Property};
 use super::{MeshFile, err, fan};
 use crate::error::Result;
 use crate::scene::components::MeshGeometry;
+use crate::scene::files::read_regular;
 
 /// A scalar property as f64, if it is one.
 fn scalar(p: &Property) -> Option<f64> {
@@ -48,9 +48,9 @@ fn indices(p: &Property) -> Option<Vec<u32>> {
 
 /// Reads a PLY file.
 pub fn read_ply(path: &Path) -> Result<MeshFile> {
-    let file = std::fs::File::open(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
+    let file = read_regular(path).map_err(|e| err(path, format!("cannot read: {e}")))?;
     let ply = Parser::<DefaultElement>::new()
-        .read_ply(&mut BufReader::new(file))
+        .read_ply(&mut std::io::Cursor::new(file))
         .map_err(|e| err(path, format!("not a readable PLY file: {e}")))?;
     let vertices = ply
         .payload

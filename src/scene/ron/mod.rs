@@ -38,9 +38,19 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<Scene> {
 
 /// Reads and loads a RON scene file.
 pub fn read_scene(path: &Path) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let io = |source| Error::Io {
         path: path.to_path_buf(),
         source,
+    };
+    let bytes = crate::scene::files::read_regular(path).map_err(io)?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        io(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text (byte {}); a RON scene is text",
+                e.utf8_error().valid_up_to()
+            ),
+        ))
     })?;
     parse_scene(&text, path)
 }
