@@ -168,12 +168,9 @@ fn main() -> ExitCode {
         Command::Sweep(args) => run_sweep(args).map_err(Failure::from),
         Command::Completions { shell } => {
             use clap::CommandFactory;
-            clap_complete::generate(
-                shell,
-                &mut Cli::command(),
-                "wavetrace",
-                &mut std::io::stdout(),
-            );
+            let mut script = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "wavetrace", &mut script);
+            stdout(&String::from_utf8_lossy(&script));
             Ok(())
         }
     };
@@ -212,6 +209,18 @@ fn progress_bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
         .progress_chars("=> "),
     );
     bar
+}
+
+/// Writes `text` to standard output; a closed pipe (`| head -1`) ends the
+/// output quietly instead of panicking.
+fn stdout(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush())
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        eprintln!("error: writing to standard output: {e}");
+    }
 }
 
 fn warn(quiet: bool, scene: &Scene) {
@@ -321,7 +330,8 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
     );
     scene.settings.validate().map_err(Error::Settings)?;
     let settings = scene.settings;
-    let frames: Vec<u32> = sequence::shard_frames(range, shard).collect();
+    let frames = sequence::shard_frames(range, shard);
+    let frame_count = sequence::shard_len(range, shard);
     let pool = thread_pool(args.threads)?;
     check_frame_memory(&settings, format, pool.current_num_threads())?;
 
@@ -330,7 +340,7 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
     } else {
         ProgressDrawTarget::stderr()
     });
-    let frame_bar = bars.add(progress_bar(false, frames.len() as u64, "frames"));
+    let frame_bar = bars.add(progress_bar(false, frame_count, "frames"));
     let tile_bar = bars.add(progress_bar(false, tile_count(&settings), "tiles "));
     let mut sink = ImageFiles {
         pattern: &args.output,
@@ -389,7 +399,7 @@ fn compare_images(args: CompareArgs) -> Result<(), Failure> {
             args.b.display()
         ),
     })?;
-    println!("{m}");
+    stdout(&format!("{m}\n"));
     if let Some(path) = &args.diff {
         let scale = if args.log {
             DiffScale::Log
@@ -444,7 +454,7 @@ fn run_sweep(args: SweepArgs) -> Result<(), Error> {
         pool.current_num_threads()
     );
     let (csv, svg) = sweep::write_report(&args.out_dir, &args.scene, &points, &title)?;
-    println!("{}", sweep::pareto_table(&points));
+    stdout(&format!("{}\n", sweep::pareto_table(&points)));
     eprintln!("wrote {} and {}", csv.display(), svg.display());
     Ok(())
 }

@@ -135,6 +135,12 @@ pub fn shard_from_env(var: impl Fn(&str) -> Option<String>) -> Result<(u32, u32)
     ))
 }
 
+/// How many frames [`shard_frames`] yields, computed without iterating.
+pub fn shard_len((start, end): (u32, u32), (i, n): (u32, u32)) -> u64 {
+    let span = end.saturating_sub(start) as u64;
+    span.saturating_sub(i as u64).div_ceil(n as u64)
+}
+
 /// The frames of `start..end` that shard `i` of `n` renders: every n-th,
 /// starting at `start + i`. The n shards together cover each frame once.
 pub fn shard_frames((start, end): (u32, u32), (i, n): (u32, u32)) -> impl Iterator<Item = u32> {
@@ -346,5 +352,13 @@ mod tests {
         assert!(shard_from_env(env(&past)).is_err());
         all.sort();
         assert_eq!(all, (2..13).collect::<Vec<_>>());
+        for i in 0..3 {
+            assert_eq!(
+                shard_len((2, 13), (i, 3)),
+                shard_frames((2, 13), (i, 3)).count() as u64
+            );
+        }
+        // Four billion frames are counted, not listed.
+        assert_eq!(shard_len((0, u32::MAX), (1, 2)), (u32::MAX as u64) / 2);
     }
 }

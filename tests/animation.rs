@@ -191,7 +191,9 @@ fn resume_after_an_interruption_gives_the_same_files() {
         err.contains("wrote 5 frames, skipped 3 already written (--resume) of 0..8"),
         "{err}"
     );
-    std::fs::remove_file(resumed.join(".f_0003.png.99999.tmp")).unwrap();
+    // The killed run's temporary file (its process, 99999, is gone) was
+    // removed when frame 3 was written.
+    assert!(!resumed.join(".f_0003.png.99999.tmp").exists());
     assert_eq!(files(&resumed), files(&whole));
 }
 

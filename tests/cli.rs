@@ -537,3 +537,46 @@ fn shell_completions_cover_every_subcommand() {
             .success()
     );
 }
+
+#[test]
+fn a_read_only_output_is_refused_before_rendering_and_kept() {
+    let dir = scratch("readonly");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let out = dir.join("keep.png");
+    std::fs::write(&out, b"the user's file").unwrap();
+    let mut perms = std::fs::metadata(&out).unwrap().permissions();
+    perms.set_readonly(true);
+    std::fs::set_permissions(&out, perms).unwrap();
+    let o = render(&scene, &out, &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("keep.png") && err.contains("read-only"),
+        "{err}"
+    );
+    assert!(!err.contains("rays traced"), "rendered first: {err}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"the user's file");
+}
+
+#[test]
+fn a_closed_stdout_ends_compare_quietly() {
+    let dir = scratch("pipe");
+    let scene = dir.join("good.ron");
+    std::fs::write(&scene, GOOD).unwrap();
+    let a = dir.join("a.exr");
+    assert!(render(&scene, &a, &["-q"]).status.success());
+    // `compare A B | head -0`: the reader is gone before the first line.
+    let mut child = bin()
+        .arg("compare")
+        .arg(&a)
+        .arg(&a)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !err.contains("panicked"), "{err}");
+}

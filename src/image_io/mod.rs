@@ -63,6 +63,15 @@ pub fn check_output(path: &Path, png16: bool) -> Result<OutputFormat> {
         path: path.to_path_buf(),
         source,
     })?;
+    if std::fs::metadata(path).is_ok_and(|m| m.permissions().readonly()) {
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::PermissionDenied,
+                "exists and is read-only: wavetrace will not replace it (make it writable or remove it first)",
+            ),
+        });
+    }
     Ok(format)
 }
 
@@ -95,6 +104,7 @@ pub fn write_image(film: &Film, path: &Path, format: OutputFormat, look: Look) -
     let name = path
         .file_name()
         .map_or("image".into(), |n| n.to_string_lossy().into_owned());
+    remove_stale_temporaries(path);
     let tmp = parent_dir(path).join(format!(".{name}.{}.tmp", std::process::id()));
     let result = encode(film, path, &tmp, format, look).and_then(|()| {
         std::fs::rename(&tmp, path).map_err(|source| Error::Io {
@@ -106,6 +116,36 @@ pub fn write_image(film: &Film, path: &Path, format: OutputFormat, look: Look) -
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Removes the temporary files an earlier, killed write of `path` left
+/// (`.NAME.PID.tmp` whose process no longer runs). Writes by live
+/// processes (two shards of one frame at once) are left alone; where
+/// `/proc` cannot tell, nothing is removed.
+pub fn remove_stale_temporaries(path: &Path) {
+    let Some(name) = path.file_name().map(|n| n.to_string_lossy().into_owned()) else {
+        return;
+    };
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let prefix = format!(".{name}.");
+    let Ok(entries) = std::fs::read_dir(parent_dir(path)) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let Some(pid) = file
+            .strip_prefix(&prefix)
+            .and_then(|rest| rest.strip_suffix(".tmp"))
+            .and_then(|pid| pid.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
 }
 
 /// Encodes into the temporary file `tmp`; errors name the target `path`.
