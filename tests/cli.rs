@@ -580,3 +580,14 @@ fn a_closed_stdout_ends_compare_quietly() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success() && !err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn background_and_ambient_light_errors_name_their_line() {
+    expect_error(
+        "background",
+        "    materials: {",
+        "    background: (0.1, 0.1, 0.1),\n    ambient_light: (-1.0, 0.0, 0.0),\n    materials: {",
+        &["field `ambient_light`", "negative"],
+        5,
+    );
+}

@@ -251,3 +251,65 @@ fn symlinks_and_special_files_named_by_a_model_are_refused() {
         assert!(start.elapsed().as_secs() < 10, "{name}: it hung");
     }
 }
+
+/// CRC-32 (PNG's), for hand-made chunks.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = 0xffff_ffffu32;
+    for &b in bytes {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+#[test]
+fn a_texture_too_large_to_decode_is_refused_from_its_header() {
+    // A PNG that claims 17000 x 17000 pixels (289 million texels, about
+    // 5.8 GB decoded) in a few dozen bytes: refused before decoding.
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    let mut ihdr = b"IHDR".to_vec();
+    ihdr.extend(17000u32.to_be_bytes());
+    ihdr.extend(17000u32.to_be_bytes());
+    ihdr.extend([8, 2, 0, 0, 0]);
+    png.extend(13u32.to_be_bytes());
+    png.extend(&ihdr);
+    png.extend(crc32(&ihdr).to_be_bytes());
+    // A first image-data chunk (an empty zlib stream) ends the header.
+    for (kind, data) in [
+        (
+            &b"IDAT"[..],
+            &[0x78u8, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01][..],
+        ),
+        (b"IEND", &[]),
+    ] {
+        let mut chunk = kind.to_vec();
+        chunk.extend(data);
+        png.extend((data.len() as u32).to_be_bytes());
+        png.extend(&chunk);
+        png.extend(crc32(&chunk).to_be_bytes());
+    }
+    let dir = scratch("texture");
+    let uri = format!("data:image/png;base64,{}", common::base64(&png));
+    let path = gltf(&dir, "huge_texture", |j| {
+        j.replacen(
+            r#""nodes": [{"mesh": 0}]"#,
+            &format!(r#""nodes": [{{"mesh": 0}}], "images": [{{"uri": "{uri}"}}], "textures": [{{"source": 0}}], "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}}}]"#),
+            1,
+        )
+        .replacen(r#""indices": 1}"#, r#""indices": 1, "material": 0}"#, 1)
+    });
+    let start = std::time::Instant::now();
+    let (code, err) = render(&path, &dir.join("x.png"));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("17000x17000") && err.contains("texels"),
+        "{err}"
+    );
+    assert!(start.elapsed().as_secs() < 10);
+}

@@ -8,7 +8,7 @@ use glam::Vec3;
 use hecs::{Entity, World};
 
 use super::read::resolve_uri;
-use super::{Image, Importer, err};
+use super::{Image, Importer, MAX_TEXELS, err};
 use crate::color::srgb_decode;
 use crate::error::Result;
 use crate::material::texture::{Texture, TextureRef, Wrap};
@@ -176,6 +176,25 @@ impl Importer<'_> {
                 resolve_uri(path, path.parent().unwrap_or(Path::new(".")), uri)?
             }
         };
+        // The size from the header, before anything is decoded: decoded
+        // texels take 20 bytes each (linear RGB f32 and alpha).
+        let reader = image::ImageReader::new(std::io::Cursor::new(&bytes))
+            .with_guessed_format()
+            .map_err(|e| err(path, format!("image {}: {e}", image.index())))?;
+        let (w, h) = reader
+            .into_dimensions()
+            .map_err(|e| err(path, format!("image {}: {e}", image.index())))?;
+        self.texels += w as u64 * h as u64;
+        if self.texels > MAX_TEXELS {
+            return Err(err(
+                path,
+                format!(
+                    "image {} ({w}x{h}) takes the file's textures past {MAX_TEXELS} texels (about {} GiB decoded)",
+                    image.index(),
+                    MAX_TEXELS * 20 >> 30
+                ),
+            ));
+        }
         let decoded = image::load_from_memory(&bytes)
             .map_err(|e| err(path, format!("image {}: {e}", image.index())))?;
         let alpha: Option<Arc<[f32]>> = decoded.color().has_alpha().then(|| {

@@ -125,6 +125,7 @@ pub fn spawn_gltf(
         images: HashMap::new(),
         material_override,
         spawned: 0,
+        texels: 0,
         out: Imported::default(),
     };
     let rest = world
@@ -148,11 +149,16 @@ struct Importer<'a> {
     materials: HashMap<Option<usize>, Entity>,
     images: HashMap<usize, Image>,
     material_override: Option<Entity>,
+    /// Texels of the images decoded so far.
+    texels: u64,
     /// Node entities spawned so far: a node graph that lists a child under
     /// several parents (a DAG) spawns it once per path.
     spawned: usize,
     out: Imported,
 }
+
+/// Most texels the images of one file may decode to (about 5 GiB).
+pub const MAX_TEXELS: u64 = 1 << 28;
 
 /// Most node entities one import may spawn, counting every path through a
 /// graph that shares children.
