@@ -191,7 +191,7 @@ impl Importer<'_> {
                 format!(
                     "image {} ({w}x{h}) takes the file's textures past {MAX_TEXELS} texels (about {} GiB decoded)",
                     image.index(),
-                    MAX_TEXELS * 20 >> 30
+                    (MAX_TEXELS * 20) >> 30
                 ),
             ));
         }
