@@ -157,6 +157,8 @@ fn hostile_gltf_files_are_refused_naming_what_is_wrong() {
         ("vec2_color", r(r#""POSITION": 0}"#, r#""POSITION": 0, "COLOR_0": 2}"#).chain(r(r#""type": "SCALAR"}]"#, r#""type": "SCALAR"}, {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC2"}]"#)), "COLOR_0"),
         ("stride_4", r(r#"{"buffer": 0, "byteLength": 48}"#, r#"{"buffer": 0, "byteLength": 48, "byteStride": 4}"#), "byteStride 4"),
         ("no_position", r(r#""attributes": {"POSITION": 0}"#, r#""attributes": {}"#), "POSITION"),
+        // Found by the gltf_file fuzz target: panicked in gltf-json's own validation.
+        ("position_past_accessors", r(r#""accessors": ["#, r#""no_accessors": ["#), "accessor 0 does not exist (0 accessors)"),
         ("few_normals", r(r#""POSITION": 0}"#, r#""POSITION": 0, "NORMAL": 2}"#).chain(r(r#""type": "SCALAR"}]"#, r#""type": "SCALAR"}, {"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"}]"#)), "NORMAL has 2 values for 4"),
         ("long_indices", r(r#""componentType": 5123, "count": 6"#, r#""componentType": 5123, "count": 9"#), "do not fit"),
         ("sparse_huge", r(r#"{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}"#, r#"{"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}, {"componentType": 5126, "count": 4294967295, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0], "sparse": {"count": 1, "indices": {"bufferView": 1, "componentType": 5123}, "values": {"bufferView": 0}}}"#).chain(r(r#""POSITION": 0}"#, r#""POSITION": 2}"#)), "no buffer view behind them"),

@@ -15,6 +15,7 @@ pub fn read_gltf(path: &Path) -> Result<GltfFile> {
         path: path.to_path_buf(),
         source,
     })?;
+    check_before_validation(path, &bytes)?;
     let gltf = match gltf::Gltf::from_slice(&bytes) {
         Ok(g) => g,
         Err(gltf::Error::Validation(errors)) => {
@@ -78,6 +79,34 @@ pub fn read_gltf(path: &Path) -> Result<GltfFile> {
         doc: gltf.document,
         buffers,
     })
+}
+
+/// What gltf-json's own validation indexes without checking: a primitive's
+/// POSITION accessor (found by the `gltf_file` fuzz target: an index past
+/// the accessors panics inside `Gltf::from_slice`).
+fn check_before_validation(path: &Path, bytes: &[u8]) -> Result<()> {
+    let Ok(raw) = gltf::Gltf::from_slice_without_validation(bytes) else {
+        return Ok(()); // unreadable: `from_slice` says why
+    };
+    let json = raw.document.as_json();
+    let position = gltf::json::validation::Checked::Valid(gltf::json::mesh::Semantic::Positions);
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(a) = prim.attributes.get(&position)
+                && a.value() >= json.accessors.len()
+            {
+                return Err(err(
+                    path,
+                    format!(
+                        "meshes[{m}].primitives[{p}].attributes.POSITION: accessor {} does not exist ({} accessors)",
+                        a.value(),
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The bytes a URI names: a base64 data URI, or a file inside `dir`.
