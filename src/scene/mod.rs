@@ -49,8 +49,29 @@ pub struct Scene {
 pub const SCENE_EXTENSIONS: &str = ".ron (a scene), .gltf, .glb, .obj or .ply (a model on its own)";
 
 /// Reads and loads a scene, chosen by the file's extension: a RON scene
-/// file, or a model (glTF, OBJ, PLY) rendered on its own.
+/// file, or a model (glTF, OBJ, PLY) rendered on its own. A panic inside a
+/// dependency's reader (one this crate's checks did not foresee) becomes an
+/// error naming the file.
 pub fn load_scene(path: &Path) -> Result<Scene> {
+    contained(path, || load_scene_unguarded(path))
+}
+
+/// Runs `load`, turning a panic into an error naming `path`.
+pub(crate) fn contained(path: &Path, load: impl FnOnce() -> Result<Scene>) -> Result<Scene> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(load)).unwrap_or_else(|panic| {
+        let why = panic
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| panic.downcast_ref::<&str>().copied())
+            .unwrap_or("no message");
+        Err(Error::Settings(format!(
+            "{}: a reader failed on this file ({why}); it is malformed in a way wavetrace does not check yet; please report it with the file",
+            path.display()
+        )))
+    })
+}
+
+fn load_scene_unguarded(path: &Path) -> Result<Scene> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -70,7 +91,7 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
 /// carry their own `animation` section and take no name).
 pub fn load_scene_with_animation(path: &Path, animation: Option<&str>) -> Result<Scene> {
     match animation {
-        Some(name) if is_gltf(path) => standalone::gltf_scene(path, Some(name)),
+        Some(name) if is_gltf(path) => contained(path, || standalone::gltf_scene(path, Some(name))),
         Some(_) => Err(Error::Settings(format!(
             "--animation picks a glTF animation; {} is not a glTF file",
             path.display()
@@ -83,4 +104,21 @@ fn is_gltf(path: &Path) -> bool {
     path.extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panicking_reader_becomes_an_error_naming_the_file() {
+        let e = contained(Path::new("model.glb"), || panic!("index out of bounds"))
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("model.glb") && e.contains("index out of bounds"),
+            "{e}"
+        );
+    }
 }
