@@ -1,151 +1,27 @@
-//! The `wavetrace` command line: argument parsing, progress and summaries.
-//! The work is done by the library.
+//! The `wavetrace` command line: what each subcommand does with its
+//! arguments ([`args`]), progress bars and summaries. The work is done by
+//! the library.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::{Parser, Subcommand};
+mod args;
+
+use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use wavetrace::budget::check_frame_memory;
 use wavetrace::image_io::compare::{DiffScale, compare, diff_image_scaled};
 use wavetrace::image_io::{OutputFormat, check_output, prepare_folder, read_image, write_image};
 use wavetrace::sequence::{ImageFiles, SequenceProgress, frame_path};
-use wavetrace::settings::{ImageSize, Look, Overrides};
+use wavetrace::settings::{Look, Overrides};
+
+use args::{AnimateArgs, Cli, Command, CompareArgs, RenderArgs, SweepArgs};
 use wavetrace::{
     Error, RenderSettings, Scene, load_scene, load_scene_with_animation, render_scene,
     render_scene_reference, sequence, sweep, tile_count,
 };
-
-#[derive(Parser)]
-#[command(
-    name = "wavetrace",
-    version,
-    about = "A data-oriented Whitted ray tracer"
-)]
-struct Cli {
-    #[command(subcommand)]
-    command: Command,
-}
-
-#[derive(Subcommand)]
-enum Command {
-    /// Render a scene to an image (.png, .exr or .hdr, by extension).
-    Render(RenderArgs),
-    /// Render an animated scene (RON or glTF) to numbered images.
-    Animate(AnimateArgs),
-    /// Compare two images of the same size (EXR, HDR or PNG; PNG is sRGB-decoded).
-    Compare(CompareArgs),
-    /// Render a scene over a grid of quality knobs and plot time against error.
-    Sweep(SweepArgs),
-    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
-    Completions { shell: clap_complete::Shell },
-}
-
-#[derive(clap::Args)]
-struct RenderArgs {
-    /// The scene: a RON file, or a model (.gltf, .glb, .obj, .ply) rendered on its own.
-    scene: PathBuf,
-    /// Output image: .png (8-bit sRGB), .exr (linear float), .hdr (RGBE).
-    #[arg(short, long)]
-    output: PathBuf,
-    #[command(flatten)]
-    overrides: Overrides,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Render the reference: the recursive integrator, 256 spp (or --spp),
-    /// max depth 32 (or --max-depth), culling only below 1e-6 of a sample.
-    #[arg(long)]
-    reference: bool,
-    /// Write 16-bit PNG instead of 8-bit.
-    #[arg(long)]
-    png16: bool,
-    /// Render the scene posed at this frame of its animation.
-    #[arg(long)]
-    frame: Option<u32>,
-    /// No progress bar and no summary.
-    #[arg(short, long)]
-    quiet: bool,
-}
-
-#[derive(clap::Args)]
-struct AnimateArgs {
-    /// The scene: RON with an `animation` section, or a glTF file.
-    scene: PathBuf,
-    /// Output pattern; the run of # is the zero-padded frame number.
-    #[arg(short, long)]
-    output: PathBuf,
-    #[command(flatten)]
-    overrides: Overrides,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Frames A..B (B exclusive); default: the scene's own range.
-    #[arg(long)]
-    frames: Option<String>,
-    /// Render only shard i of n (every n-th frame from A + i), or `auto`:
-    /// i and n from a Slurm job array or a Kubernetes Indexed Job.
-    #[arg(long)]
-    shard: Option<String>,
-    /// Skip frames whose image already exists (complete: files are renamed into place).
-    #[arg(long)]
-    resume: bool,
-    /// The glTF animation to play (default: the first).
-    #[arg(long)]
-    animation: Option<String>,
-    /// Write 16-bit PNG instead of 8-bit.
-    #[arg(long)]
-    png16: bool,
-    /// No progress bars and no summary.
-    #[arg(short, long)]
-    quiet: bool,
-}
-
-#[derive(clap::Args)]
-struct CompareArgs {
-    /// The image under test.
-    a: PathBuf,
-    /// The reference image.
-    b: PathBuf,
-    /// Per-pixel tolerance (largest channel difference) for the share of pixels over it.
-    #[arg(long, default_value_t = 1.0 / 255.0)]
-    tolerance: f64,
-    /// Write a false-colour error image with a legend (PNG).
-    #[arg(long)]
-    diff: Option<PathBuf>,
-    /// Colour the diff image on a log scale (four decades below the largest error).
-    #[arg(long, requires = "diff")]
-    log: bool,
-    /// Exit with status 1 when the RMSE exceeds this.
-    #[arg(long)]
-    max_rmse: Option<f64>,
-}
-
-#[derive(clap::Args)]
-struct SweepArgs {
-    /// The scene file (RON).
-    scene: PathBuf,
-    /// Reference image of the scene at the sweep's size (see `render --reference`).
-    #[arg(long)]
-    reference: PathBuf,
-    /// Folder for SCENE.csv and SCENE.svg.
-    #[arg(short, long, default_value = ".")]
-    out_dir: PathBuf,
-    #[command(flatten)]
-    size: ImageSize,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Renders per setting; the fastest counts.
-    #[arg(long, default_value_t = 2)]
-    repeats: u32,
-    /// No progress bar.
-    #[arg(short, long)]
-    quiet: bool,
-}
 
 /// A command's failure: an error to print, or a verdict (exit 1, already reported).
 enum Failure {

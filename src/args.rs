@@ -1,0 +1,136 @@
+//! The command line's arguments: one clap struct per subcommand, the shared
+//! quality and size flags coming from the library's `settings::Overrides`.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use wavetrace::settings::{ImageSize, Overrides};
+
+#[derive(Parser)]
+#[command(
+    name = "wavetrace",
+    version,
+    about = "A data-oriented Whitted ray tracer"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Render a scene to an image (.png, .exr or .hdr, by extension).
+    Render(RenderArgs),
+    /// Render an animated scene (RON or glTF) to numbered images.
+    Animate(AnimateArgs),
+    /// Compare two images of the same size (EXR, HDR or PNG; PNG is sRGB-decoded).
+    Compare(CompareArgs),
+    /// Render a scene over a grid of quality knobs and plot time against error.
+    Sweep(SweepArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions { shell: clap_complete::Shell },
+}
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// The scene: a RON file, or a model (.gltf, .glb, .obj, .ply) rendered on its own.
+    pub scene: PathBuf,
+    /// Output image: .png (8-bit sRGB), .exr (linear float), .hdr (RGBE).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Render the reference: the recursive integrator, 256 spp (or --spp),
+    /// max depth 32 (or --max-depth), culling only below 1e-6 of a sample.
+    #[arg(long)]
+    pub reference: bool,
+    /// Write 16-bit PNG instead of 8-bit.
+    #[arg(long)]
+    pub png16: bool,
+    /// Render the scene posed at this frame of its animation.
+    #[arg(long)]
+    pub frame: Option<u32>,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(clap::Args)]
+pub struct AnimateArgs {
+    /// The scene: RON with an `animation` section, or a glTF file.
+    pub scene: PathBuf,
+    /// Output pattern; the run of # is the zero-padded frame number.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Frames A..B (B exclusive); default: the scene's own range.
+    #[arg(long)]
+    pub frames: Option<String>,
+    /// Render only shard i of n (every n-th frame from A + i), or `auto`:
+    /// i and n from a Slurm job array or a Kubernetes Indexed Job.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Skip frames whose image already exists (complete: files are renamed into place).
+    #[arg(long)]
+    pub resume: bool,
+    /// The glTF animation to play (default: the first).
+    #[arg(long)]
+    pub animation: Option<String>,
+    /// Write 16-bit PNG instead of 8-bit.
+    #[arg(long)]
+    pub png16: bool,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// The image under test.
+    pub a: PathBuf,
+    /// The reference image.
+    pub b: PathBuf,
+    /// Per-pixel tolerance (largest channel difference) for the share of pixels over it.
+    #[arg(long, default_value_t = 1.0 / 255.0)]
+    pub tolerance: f64,
+    /// Write a false-colour error image with a legend (PNG).
+    #[arg(long)]
+    pub diff: Option<PathBuf>,
+    /// Colour the diff image on a log scale (four decades below the largest error).
+    #[arg(long, requires = "diff")]
+    pub log: bool,
+    /// Exit with status 1 when the RMSE exceeds this.
+    #[arg(long)]
+    pub max_rmse: Option<f64>,
+}
+
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// The scene file (RON).
+    pub scene: PathBuf,
+    /// Reference image of the scene at the sweep's size (see `render --reference`).
+    #[arg(long)]
+    pub reference: PathBuf,
+    /// Folder for SCENE.csv and SCENE.svg.
+    #[arg(short, long, default_value = ".")]
+    pub out_dir: PathBuf,
+    #[command(flatten)]
+    pub size: ImageSize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Renders per setting; the fastest counts.
+    #[arg(long, default_value_t = 2)]
+    pub repeats: u32,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
