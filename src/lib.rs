@@ -15,7 +15,7 @@
 //!
 //! | module | stage | what is in it |
 //! |---|---|---|
-//! | [`scene`] | load | RON schema, validation and error locations; glTF import; ECS components; animation data |
+//! | [`scene`] | load | RON schema, validation and error locations; glTF import; OBJ and PLY; limits on loaded values; ECS components; animation data |
 //! | [`systems`] | per frame | animate, transforms, place (lights and cameras on nodes), accel (BVHs), plan, extract |
 //! | [`render`] | trace | render data ([`render::scene`]), rays, trace, surface, shade, the wave loop, the reference integrator, film |
 //! | [`image_io`] | write | image files, image comparison |
