@@ -315,3 +315,26 @@ fn a_texture_too_large_to_decode_is_refused_from_its_header() {
     );
     assert!(start.elapsed().as_secs() < 10);
 }
+
+#[test]
+fn coincident_objects_build_their_bvh_in_time() {
+    // 16,384 spheres at one place: PLOC's tie-breaking made the TLAS build
+    // quadratic (about 9 s here); with duplicates told apart it takes
+    // milliseconds.
+    let dir = scratch("coincident");
+    let spheres = vec!["(shape: Sphere(radius: 0.5))"; 16384].join(",\n");
+    let scene = dir.join("spheres.ron");
+    std::fs::write(
+        &scene,
+        format!(
+            r#"Scene(camera: (position: (0.2, 0.2, -5.0), look_at: (0.2, 0.2, 0.0)),
+    lights: [Directional(direction: (0.0, 0.0, 1.0), irradiance: (1.0, 1.0, 1.0))],
+    objects: [{spheres}])"#
+        ),
+    )
+    .unwrap();
+    let start = std::time::Instant::now();
+    let (code, err) = render(&scene, &dir.join("spheres.png"));
+    assert_eq!(code, Some(0), "{err}");
+    assert!(start.elapsed().as_secs_f64() < 4.0, "{:?}", start.elapsed());
+}

@@ -1,6 +1,7 @@
 //! Acceleration structures: one BLAS per mesh (built once and cached on the
 //! mesh entity), and a TLAS over the bounded instances in render space.
 
+use std::hash::BuildHasherDefault;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -148,6 +149,65 @@ fn transformed_bounds(local: Aabb, m: &DAffine3) -> Aabb {
     Aabb::new((lo - pad).as_vec3().into(), (hi + pad).as_vec3().into())
 }
 
+/// Grows every repeat of an exactly duplicated box by a different tiny
+/// amount (at most 2^-16 of its extent, plus one ulp-scale step, per side),
+/// so no two boxes are equal.
+///
+/// obvhs' PLOC pairs nodes with their cheapest neighbour and, between
+/// equal costs, always the rightmost one: among identical boxes almost no
+/// two nodes choose each other, each pass merges a handful, and the build
+/// is quadratic (16,384 coincident spheres: 9 s). Distinct boxes restore
+/// the usual pairing. Growing a box keeps it conservative, and scenes
+/// without duplicates are untouched. Used for the TLAS (instances); a
+/// mesh's own duplicated triangles are not checked, as the check would
+/// cost about 9% of every BLAS build.
+fn separate_duplicates(boxes: &mut [Aabb]) {
+    let key = |b: &Aabb| [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
+    let mut seen: std::collections::HashMap<[u32; 6], u32, BuildHasherDefault<FxHasher>> =
+        std::collections::HashMap::with_capacity_and_hasher(boxes.len(), Default::default());
+    for b in boxes.iter_mut() {
+        let repeat = seen.entry(key(b)).or_insert(0);
+        let k = *repeat;
+        *repeat += 1;
+        if k == 0 {
+            continue;
+        }
+        // A fixed per-repeat fraction in (0, 1] for each side: a hash of k.
+        let mut h = (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        let mut next = || {
+            h ^= h >> 29;
+            h = h.wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            ((h >> 40) as f32 + 1.0) / (1u64 << 24) as f32
+        };
+        let extent = (b.max - b.min).max(b.max.abs().max(b.min.abs()) * f32::EPSILON);
+        let scale = extent * (1.0 / 65536.0);
+        b.min -= scale * Vec3A::new(next(), next(), next());
+        b.max += scale * Vec3A::new(next(), next(), next());
+    }
+}
+
+/// A fast, non-cryptographic hasher for the duplicate check (rustc's
+/// FxHash step): keys are box bits this crate made, not adversarial input
+/// that could flood one bucket (a flood would only slow the check).
+#[derive(Default)]
+struct FxHasher(u64);
+
+impl std::hash::Hasher for FxHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(4) {
+            let mut w = [0u8; 4];
+            w[..chunk.len()].copy_from_slice(chunk);
+            self.write_u32(u32::from_le_bytes(w));
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.0 = (self.0.rotate_left(5) ^ i as u64).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
 /// Builds missing BLAS and this frame's TLAS, in render space centred on
 /// `origin`.
 pub fn sync_accel(world: &mut World, origin: DVec3, params: BvhBuildParams) -> AccelFrame {
@@ -204,7 +264,8 @@ pub fn sync_accel(world: &mut World, origin: DVec3, params: BvhBuildParams) -> A
     let mut order: Vec<usize> = (0..bounded.len()).collect();
     order.sort_by_key(|&i| bounded[i].to_bits());
     let bounded: Vec<Entity> = order.iter().map(|&i| bounded[i]).collect();
-    let boxes: Vec<Aabb> = order.iter().map(|&i| boxes[i]).collect();
+    let mut boxes: Vec<Aabb> = order.iter().map(|&i| boxes[i]).collect();
+    separate_duplicates(&mut boxes);
     unbounded.sort_by_key(|e| e.to_bits());
 
     let tlas = if boxes.is_empty() {
