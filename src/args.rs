@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
+use wavetrace::settings::flags::{parse_count, parse_natural};
 use wavetrace::settings::{ImageSize, Overrides};
 
 #[derive(Parser)]
@@ -32,6 +33,23 @@ pub enum Command {
     Completions { shell: clap_complete::Shell },
 }
 
+/// What `render` and `animate` share: the quality, size and exposure
+/// overrides, threads, the PNG depth and quietness.
+#[derive(clap::Args)]
+pub struct Common {
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Worker threads (default: all cores).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_count)]
+    pub threads: Option<u32>,
+    /// Write 16-bit PNG instead of 8-bit.
+    #[arg(long)]
+    pub png16: bool,
+    /// No progress bars and no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
 #[derive(clap::Args)]
 pub struct RenderArgs {
     /// The scene: a RON file, or a model (.gltf, .glb, .obj, .ply) rendered on its own.
@@ -40,23 +58,14 @@ pub struct RenderArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     #[command(flatten)]
-    pub overrides: Overrides,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    pub common: Common,
     /// Render the reference: the recursive integrator, 256 spp (or --spp),
     /// max depth 32 (or --max-depth), culling only below 1e-6 of a sample.
     #[arg(long)]
     pub reference: bool,
-    /// Write 16-bit PNG instead of 8-bit.
-    #[arg(long)]
-    pub png16: bool,
     /// Render the scene posed at this frame of its animation.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_natural)]
     pub frame: Option<u32>,
-    /// No progress bar and no summary.
-    #[arg(short, long)]
-    pub quiet: bool,
 }
 
 #[derive(clap::Args)]
@@ -67,10 +76,7 @@ pub struct AnimateArgs {
     #[arg(short, long)]
     pub output: PathBuf,
     #[command(flatten)]
-    pub overrides: Overrides,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    pub common: Common,
     /// Frames A..B (B exclusive); default: the scene's own range.
     #[arg(long)]
     pub frames: Option<String>,
@@ -84,12 +90,6 @@ pub struct AnimateArgs {
     /// The glTF animation to play (default: the first).
     #[arg(long)]
     pub animation: Option<String>,
-    /// Write 16-bit PNG instead of 8-bit.
-    #[arg(long)]
-    pub png16: bool,
-    /// No progress bars and no summary.
-    #[arg(short, long)]
-    pub quiet: bool,
 }
 
 #[derive(clap::Args)]
@@ -125,8 +125,8 @@ pub struct SweepArgs {
     #[command(flatten)]
     pub size: ImageSize,
     /// Worker threads (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_count)]
+    pub threads: Option<u32>,
     /// Renders per setting; the fastest counts.
     #[arg(long, default_value_t = 2)]
     pub repeats: u32,

@@ -60,13 +60,11 @@ fn main() -> ExitCode {
     }
 }
 
-fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, Error> {
+fn thread_pool(threads: Option<u32>) -> Result<rayon::ThreadPool, Error> {
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
-        if n == 0 {
-            return Err(Error::Settings("--threads must be at least 1".into()));
-        }
-        pool = pool.num_threads(n);
+        // At least 1: `parse_count` refuses 0.
+        pool = pool.num_threads(n as usize);
     }
     pool.build()
         .map_err(|e| Error::Settings(format!("cannot start worker threads: {e}")))
@@ -131,12 +129,18 @@ fn warn_unused(quiet: bool, o: &Overrides, png16: bool, format: OutputFormat, s:
 
 fn render(args: RenderArgs) -> Result<(), Error> {
     let start = Instant::now();
-    let format = check_output(&args.output, args.png16)?;
+    let format = check_output(&args.output, args.common.png16)?;
     let mut scene = load_scene(&args.scene)?;
-    warn(args.quiet, &scene);
-    let o = &args.overrides;
+    warn(args.common.quiet, &scene);
+    let o = &args.common.overrides;
     o.apply(&mut scene.settings);
-    warn_unused(args.quiet, o, args.png16, format, &scene.settings);
+    warn_unused(
+        args.common.quiet,
+        o,
+        args.common.png16,
+        format,
+        &scene.settings,
+    );
     if args.reference {
         scene.settings = scene.settings.reference(
             o.spp.unwrap_or(RenderSettings::REFERENCE_SPP),
@@ -154,22 +158,22 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         scene.frame = Some(n);
     }
 
-    let pool = thread_pool(args.threads)?;
+    let pool = thread_pool(args.common.threads)?;
     let settings = scene.settings;
     check_frame_memory(&settings, format, pool.current_num_threads())?;
     let frame = if args.reference {
-        let bar = progress_bar(args.quiet, settings.height as u64, "reference rows");
+        let bar = progress_bar(args.common.quiet, settings.height as u64, "reference rows");
         let f = pool.install(|| render_scene_reference(&mut scene, &|n| bar.inc(n)));
         bar.finish_and_clear();
         f
     } else {
-        let bar = progress_bar(args.quiet, tile_count(&settings), "rendering tiles");
+        let bar = progress_bar(args.common.quiet, tile_count(&settings), "rendering tiles");
         let f = pool.install(|| render_scene(&mut scene, &|n| bar.inc(n)));
         bar.finish_and_clear();
         f
     };
     write_image(&frame.film, &args.output, format, settings.look())?;
-    if !args.quiet {
+    if !args.common.quiet {
         eprintln!("{}", frame.summary(&args.output, start.elapsed()));
     }
     Ok(())
@@ -178,9 +182,9 @@ fn render(args: RenderArgs) -> Result<(), Error> {
 fn animate(args: AnimateArgs) -> Result<(), Error> {
     let start = Instant::now();
     // Check the pattern and the output format before any work.
-    let format = check_output(&frame_path(&args.output, 0)?, args.png16)?;
+    let format = check_output(&frame_path(&args.output, 0)?, args.common.png16)?;
     let mut scene = load_scene_with_animation(&args.scene, args.animation.as_deref())?;
-    warn(args.quiet, &scene);
+    warn(args.common.quiet, &scene);
     let Some(animation) = &scene.animation else {
         return Err(Error::Settings(format!(
             "{} has no animation",
@@ -196,11 +200,11 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
         Some(s) => sequence::parse_shard(s)?,
         None => (0, 1),
     };
-    args.overrides.apply(&mut scene.settings);
+    args.common.overrides.apply(&mut scene.settings);
     warn_unused(
-        args.quiet,
-        &args.overrides,
-        args.png16,
+        args.common.quiet,
+        &args.common.overrides,
+        args.common.png16,
         format,
         &scene.settings,
     );
@@ -208,14 +212,15 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
     let settings = scene.settings;
     let frames = sequence::shard_frames(range, shard);
     let frame_count = sequence::shard_len(range, shard);
-    let pool = thread_pool(args.threads)?;
+    let pool = thread_pool(args.common.threads)?;
     check_frame_memory(&settings, format, pool.current_num_threads())?;
 
-    let bars = MultiProgress::with_draw_target(if args.quiet || !std::io::stderr().is_terminal() {
-        ProgressDrawTarget::hidden()
-    } else {
-        ProgressDrawTarget::stderr()
-    });
+    let bars =
+        MultiProgress::with_draw_target(if args.common.quiet || !std::io::stderr().is_terminal() {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        });
     let frame_bar = bars.add(progress_bar(false, frame_count, "frames"));
     let tile_bar = bars.add(progress_bar(false, tile_count(&settings), "tiles "));
     let mut sink = ImageFiles {
@@ -235,7 +240,7 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
         pool.install(|| sequence::render_sequence(&mut scene, frames, &mut sink, &progress))?;
     frame_bar.finish_and_clear();
     tile_bar.finish_and_clear();
-    if !args.quiet {
+    if !args.common.quiet {
         let skipped = match skipped_count(&reports) {
             0 => String::new(),
             n => format!(", skipped {n} already written (--resume)"),
