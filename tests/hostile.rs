@@ -338,3 +338,30 @@ fn coincident_objects_build_their_bvh_in_time() {
     assert_eq!(code, Some(0), "{err}");
     assert!(start.elapsed().as_secs_f64() < 4.0, "{:?}", start.elapsed());
 }
+
+#[test]
+fn normalized_integer_morph_weights_are_accepted() {
+    // glTF allows morph target weights as normalized u8: such a file loads
+    // (its weights are not applied, with a warning), as float ones do.
+    let dir = scratch("weights");
+    let path = gltf(&dir, "weights", |j| {
+        j.replacen(
+            r#""type": "SCALAR"}]"#,
+            r#""type": "SCALAR"},
+    {"bufferView": 0, "byteOffset": 12, "componentType": 5126, "count": 1, "type": "SCALAR", "min": [1], "max": [1]},
+    {"bufferView": 2, "componentType": 5121, "normalized": true, "count": 1, "type": "SCALAR"}],
+  "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
+                  "samplers": [{"input": 2, "output": 3}]}]"#,
+            1,
+        )
+    });
+    let scene = wavetrace::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("morph target weights")),
+        "{:?}",
+        scene.warnings
+    );
+}

@@ -51,6 +51,12 @@ pub const ROTATION: Allowed = Allowed {
     dims: &[Vec4],
     normalized_ints: true,
 };
+/// Morph target weights: float, or normalized integers (glTF 2.0, 5.23).
+pub const WEIGHTS: Allowed = Allowed {
+    types: &[F32, DataType::I8, U8, DataType::I16, U16],
+    dims: &[Scalar],
+    normalized_ints: true,
+};
 pub const INSTANCE_ROTATION: Allowed = Allowed {
     types: &[F32],
     dims: &[Vec4],

@@ -59,7 +59,7 @@ pub fn gltf_animation(
                 &accessors::TRANSLATION
             }
             gltf::animation::Property::Rotation => &accessors::ROTATION,
-            gltf::animation::Property::MorphTargetWeights => &accessors::KEY_TIMES,
+            gltf::animation::Property::MorphTargetWeights => &accessors::WEIGHTS,
         };
         accessors::check(file, &sampler.output(), &what("values"), allowed)?;
         let reader = channel.reader(|b| file.buffers.get(b.index()).map(|d| d.as_slice()));
