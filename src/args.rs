@@ -45,6 +45,10 @@ pub struct Common {
     /// Write 16-bit PNG instead of 8-bit.
     #[arg(long)]
     pub png16: bool,
+    /// Replace an existing output file even if it is read-only (refused
+    /// by default, so a protected image is never lost).
+    #[arg(long)]
+    pub replace_read_only: bool,
     /// No progress bars and no summary.
     #[arg(short, long)]
     pub quiet: bool,

@@ -129,7 +129,11 @@ fn warn_unused(quiet: bool, o: &Overrides, png16: bool, format: OutputFormat, s:
 
 fn render(args: RenderArgs) -> Result<(), Error> {
     let start = Instant::now();
-    let format = check_output(&args.output, args.common.png16)?;
+    let format = check_output(
+        &args.output,
+        args.common.png16,
+        args.common.replace_read_only,
+    )?;
     let mut scene = load_scene(&args.scene)?;
     warn(args.common.quiet, &scene);
     let o = &args.common.overrides;
@@ -182,7 +186,11 @@ fn render(args: RenderArgs) -> Result<(), Error> {
 fn animate(args: AnimateArgs) -> Result<(), Error> {
     let start = Instant::now();
     // Check the pattern and the output format before any work.
-    let format = check_output(&frame_path(&args.output, 0)?, args.common.png16)?;
+    let format = check_output(
+        &frame_path(&args.output, 0)?,
+        args.common.png16,
+        args.common.replace_read_only,
+    )?;
     let mut scene = load_scene_with_animation(&args.scene, args.animation.as_deref())?;
     warn(args.common.quiet, &scene);
     let Some(animation) = &scene.animation else {
@@ -228,6 +236,7 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
         format,
         look: settings.look(),
         resume: args.resume,
+        replace_read_only: args.common.replace_read_only,
     };
     let progress = SequenceProgress {
         tile: &|k| tile_bar.inc(k),
@@ -264,7 +273,7 @@ fn animate(args: AnimateArgs) -> Result<(), Error> {
 
 fn compare_images(args: CompareArgs) -> Result<(), Failure> {
     let diff_format = match &args.diff {
-        Some(p) => Some(check_output(p, false)?),
+        Some(p) => Some(check_output(p, false, false)?),
         None => None,
     };
     if diff_format.is_some_and(|f| f != OutputFormat::Png8) {

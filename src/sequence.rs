@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use crate::color::Look;
 use crate::error::{Error, Result};
-use crate::image_io::{OutputFormat, write_image};
+use crate::image_io::{OutputFormat, refuse_read_only, write_image};
 use crate::render::film::Film;
 use crate::scene::Scene;
 use crate::systems::AccelStats;
@@ -149,9 +149,11 @@ pub fn shard_frames((start, end): (u32, u32), (i, n): (u32, u32)) -> impl Iterat
 
 /// Where the frames of a sequence go.
 pub trait FrameSink {
-    /// Whether `frame` is already stored (resuming): it is skipped.
-    fn exists(&mut self, _frame: u32) -> bool {
-        false
+    /// Whether `frame` is already stored (resuming): it is skipped. Asked
+    /// before the frame is rendered, so an error here (an output that may
+    /// not be replaced) stops the sequence before the work.
+    fn exists(&mut self, _frame: u32) -> Result<bool> {
+        Ok(false)
     }
     /// Stores a finished frame.
     fn store(&mut self, frame: u32, film: &Film) -> Result<()>;
@@ -165,11 +167,20 @@ pub struct ImageFiles<'a> {
     pub look: Look,
     /// Frames whose file exists are skipped.
     pub resume: bool,
+    /// Read-only frame files are replaced instead of refused.
+    pub replace_read_only: bool,
 }
 
 impl FrameSink for ImageFiles<'_> {
-    fn exists(&mut self, frame: u32) -> bool {
-        self.resume && frame_path(self.pattern, frame).is_ok_and(|p| p.exists())
+    fn exists(&mut self, frame: u32) -> Result<bool> {
+        let path = frame_path(self.pattern, frame)?;
+        if self.resume && path.exists() {
+            return Ok(true);
+        }
+        if !self.replace_read_only {
+            refuse_read_only(&path)?;
+        }
+        Ok(false)
     }
     fn store(&mut self, frame: u32, film: &Film) -> Result<()> {
         write_image(
@@ -241,7 +252,7 @@ pub fn render_sequence(
     for frame in frames {
         let start = Instant::now();
         let changed = crate::pose_frame(scene, frame);
-        let outcome = if sink.exists(frame) {
+        let outcome = if sink.exists(frame)? {
             previous = None;
             Outcome::Skipped
         } else {

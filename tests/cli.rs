@@ -557,6 +557,11 @@ fn a_read_only_output_is_refused_before_rendering_and_kept() {
     );
     assert!(!err.contains("rays traced"), "rendered first: {err}");
     assert_eq!(std::fs::read(&out).unwrap(), b"the user's file");
+
+    // Asked to, it is replaced by a whole image.
+    let o = render(&scene, &out, &["-q", "--replace-read-only"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(image::open(&out).is_ok(), "not a whole PNG");
 }
 
 #[test]
@@ -590,4 +595,39 @@ fn background_and_ambient_light_errors_name_their_line() {
         &["field `ambient_light`", "negative"],
         5,
     );
+}
+
+#[test]
+fn animate_refuses_a_read_only_frame_before_rendering_it() {
+    let dir = scratch("readonly-frames");
+    let pattern = dir.join("f_##.png");
+    let frame = |n: u32| dir.join(format!("f_{n:02}.png"));
+    std::fs::write(frame(1), b"protected").unwrap();
+    let mut perms = std::fs::metadata(frame(1)).unwrap().permissions();
+    perms.set_readonly(true);
+    std::fs::set_permissions(frame(1), perms).unwrap();
+    let animate = |extra: &[&str]| {
+        bin()
+            .arg("animate")
+            .arg(common::repo().join("scenes/whitted_orbit.ron"))
+            .args(["--frames", "0..3", "--width", "16", "--height", "12", "-q"])
+            .args(extra)
+            .arg("-o")
+            .arg(&pattern)
+            .output()
+            .unwrap()
+    };
+    let o = animate(&[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("f_01.png") && err.contains("read-only"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(frame(1)).unwrap(), b"protected");
+    assert!(frame(0).is_file(), "frame 0 comes before the refusal");
+    assert!(!frame(2).exists(), "went on past the refusal");
+    let o = animate(&["--replace-read-only"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(image::open(frame(1)).is_ok() && frame(2).is_file());
 }

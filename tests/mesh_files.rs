@@ -176,3 +176,33 @@ fn bad_mesh_files_fail_naming_the_file() {
         "{e}"
     );
 }
+
+#[test]
+fn header_counts_beyond_the_file_are_an_error_not_an_allocation() {
+    // Headers that promise 2^32 - 1 vertices and faces in a few bytes: the
+    // reader must run out of file, not allocate for the promise.
+    let dir = scratch("huge-counts");
+    let ascii = dir.join("ascii.ply");
+    std::fs::write(
+        &ascii,
+        "ply\nformat ascii 1.0\nelement vertex 4294967295\nproperty float x\nproperty float y\nproperty float z\nelement face 4294967295\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n",
+    )
+    .unwrap();
+    let binary = dir.join("binary.ply");
+    let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 4294967295\nproperty float x\nproperty float y\nproperty float z\nend_header\n".to_vec();
+    b.extend([0u8; 1000]);
+    std::fs::write(&binary, b).unwrap();
+    // An OBJ face that names vertex 4294967295 of three.
+    let obj = dir.join("far.obj");
+    std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4294967295\n").unwrap();
+    for path in [&ascii, &binary, &obj] {
+        let start = std::time::Instant::now();
+        let e = match load_scene(path) {
+            Ok(_) => panic!("{} loaded", path.display()),
+            Err(e) => e.to_string(),
+        };
+        assert!(e.contains(&path.display().to_string()), "{e}");
+        assert!(start.elapsed().as_secs() < 5, "{}", path.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -6,7 +6,7 @@
 pub mod compare;
 
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use image::{ImageBuffer, ImageFormat, Rgb};
@@ -25,6 +25,16 @@ pub enum OutputFormat {
 }
 
 impl OutputFormat {
+    /// The format's name, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Png8 => "8-bit PNG",
+            Self::Png16 => "16-bit PNG",
+            Self::Exr => "EXR",
+            Self::Hdr => "HDR",
+        }
+    }
+
     /// The format for `path`'s extension; `png16` picks 16-bit PNG.
     pub fn from_path(path: &Path, png16: bool) -> Result<Self> {
         let ext = path
@@ -45,10 +55,11 @@ impl OutputFormat {
 }
 
 /// Checks, before any rendering, that `path` can be written: a known
-/// extension, not a folder, and a folder that exists (it is created if
-/// missing, as Blender does for render paths) and takes a new file. Errors
-/// name `path`.
-pub fn check_output(path: &Path, png16: bool) -> Result<OutputFormat> {
+/// extension, not a folder, a folder that exists (it is created if
+/// missing, as Blender does for render paths) and takes a new file, and
+/// no read-only file of that name unless `replace_read_only`. Errors name
+/// `path`.
+pub fn check_output(path: &Path, png16: bool, replace_read_only: bool) -> Result<OutputFormat> {
     let format = OutputFormat::from_path(path, png16)?;
     if path.is_dir() {
         return Err(Error::Io {
@@ -63,16 +74,25 @@ pub fn check_output(path: &Path, png16: bool) -> Result<OutputFormat> {
         path: path.to_path_buf(),
         source,
     })?;
+    if !replace_read_only {
+        refuse_read_only(path)?;
+    }
+    Ok(format)
+}
+
+/// Refuses to replace an existing read-only file at `path`: a user who
+/// protected an image keeps it unless they pass `--replace-read-only`.
+pub fn refuse_read_only(path: &Path) -> Result<()> {
     if std::fs::metadata(path).is_ok_and(|m| m.permissions().readonly()) {
         return Err(Error::Io {
             path: path.to_path_buf(),
             source: std::io::Error::new(
                 std::io::ErrorKind::PermissionDenied,
-                "exists and is read-only: wavetrace will not replace it (make it writable or remove it first)",
+                "exists and is read-only: wavetrace will not replace it (make it writable, remove it, or pass --replace-read-only)",
             ),
         });
     }
-    Ok(format)
+    Ok(())
 }
 
 /// Creates `dir` (and its parents) if missing and checks that a new file
@@ -101,16 +121,35 @@ fn parent_dir(path: &Path) -> PathBuf {
 /// Writes `film` to `path`, atomically: 8- and 16-bit PNG through `look`
 /// (exposure, tone curve, sRGB), EXR and HDR linear as rendered.
 pub fn write_image(film: &Film, path: &Path, format: OutputFormat, look: Look) -> Result<()> {
+    write_atomically(path, |out| {
+        encode_to(film, out, format, look).map_err(|e| encode_error(path, format, e))
+    })
+}
+
+/// Writes `path` through `.NAME.PID.tmp` beside it, flushed to disk and
+/// renamed into place: a failed write (a full disk, an encoder error, a
+/// kill) never leaves a partial `path` and keeps the file it would have
+/// replaced. Stale temporaries of `path` from killed runs are removed
+/// first. Errors name `path`, never the temporary.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> Result<()>,
+) -> Result<()> {
+    let io_err = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
     let name = path
         .file_name()
         .map_or("image".into(), |n| n.to_string_lossy().into_owned());
     remove_stale_temporaries(path);
     let tmp = parent_dir(path).join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = encode(film, path, &tmp, format, look).and_then(|()| {
-        std::fs::rename(&tmp, path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+    let result = File::create(&tmp).map_err(io_err).and_then(|file| {
+        let mut out = BufWriter::new(file);
+        write(&mut out)?;
+        let file = out.into_inner().map_err(|e| io_err(e.into_error()))?;
+        file.sync_all().map_err(io_err)?;
+        std::fs::rename(&tmp, path).map_err(io_err)
     });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
@@ -148,44 +187,33 @@ pub fn remove_stale_temporaries(path: &Path) {
     }
 }
 
-/// Encodes into the temporary file `tmp`; errors name the target `path`.
-fn encode(film: &Film, path: &Path, tmp: &Path, format: OutputFormat, look: Look) -> Result<()> {
-    let io_err = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let image_err = |e: image::ImageError| Error::Image {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let file = File::create(tmp).map_err(io_err)?;
-    let mut out = BufWriter::new(file);
+/// Encodes `film` into `out`.
+fn encode_to<W: Write + Seek>(
+    film: &Film,
+    out: &mut W,
+    format: OutputFormat,
+    look: Look,
+) -> image::ImageResult<()> {
     let (exposure, curve) = match format {
         OutputFormat::Png8 | OutputFormat::Png16 => (look.scale(&film.pixels), look.tonemap),
         _ => (1.0, crate::color::Tonemap::Clamp),
     };
     let (w, h) = (film.width, film.height);
     match format {
-        OutputFormat::Png8 => {
-            let img = ImageBuffer::<Rgb<u8>, _>::from_fn(w, h, |x, y| {
-                let c = film.get(x, y) * exposure;
-                Rgb(c
-                    .to_array()
-                    .map(|v| (srgb_encode(curve.apply(v)) * 255.0 + 0.5) as u8))
-            });
-            img.write_to(&mut out, ImageFormat::Png)
-                .map_err(image_err)?;
-        }
-        OutputFormat::Png16 => {
-            let img = ImageBuffer::<Rgb<u16>, _>::from_fn(w, h, |x, y| {
-                let c = film.get(x, y) * exposure;
-                Rgb(c
-                    .to_array()
-                    .map(|v| (srgb_encode(curve.apply(v)) * 65535.0 + 0.5) as u16))
-            });
-            img.write_to(&mut out, ImageFormat::Png)
-                .map_err(image_err)?;
-        }
+        OutputFormat::Png8 => ImageBuffer::<Rgb<u8>, _>::from_fn(w, h, |x, y| {
+            let c = film.get(x, y) * exposure;
+            Rgb(c
+                .to_array()
+                .map(|v| (srgb_encode(curve.apply(v)) * 255.0 + 0.5) as u8))
+        })
+        .write_to(out, ImageFormat::Png),
+        OutputFormat::Png16 => ImageBuffer::<Rgb<u16>, _>::from_fn(w, h, |x, y| {
+            let c = film.get(x, y) * exposure;
+            Rgb(c
+                .to_array()
+                .map(|v| (srgb_encode(curve.apply(v)) * 65535.0 + 0.5) as u16))
+        })
+        .write_to(out, ImageFormat::Png),
         OutputFormat::Exr | OutputFormat::Hdr => {
             let img =
                 ImageBuffer::<Rgb<f32>, _>::from_fn(w, h, |x, y| Rgb(film.get(x, y).to_array()));
@@ -194,12 +222,34 @@ fn encode(film: &Film, path: &Path, tmp: &Path, format: OutputFormat, look: Look
             } else {
                 ImageFormat::Hdr
             };
-            img.write_to(&mut out, f).map_err(image_err)?;
+            img.write_to(out, f)
         }
     }
-    let file = out.into_inner().map_err(|e| io_err(e.into_error()))?;
-    file.sync_all().map_err(io_err)?;
-    Ok(())
+}
+
+/// An encoder's error as the user should read it, naming `path`. The
+/// `image` crate reports every OpenEXR failure, writes included, as a
+/// "Format error decoding" one; while writing, it is an encoding error, so
+/// it is said so here, with the underlying cause (a full disk, say).
+fn encode_error(path: &Path, format: OutputFormat, e: image::ImageError) -> Error {
+    let name = format.name();
+    let message = match e {
+        image::ImageError::IoError(source) => {
+            return Error::Io {
+                path: path.to_path_buf(),
+                source,
+            };
+        }
+        image::ImageError::Decoding(d) => match std::error::Error::source(&d) {
+            Some(cause) => format!("cannot encode {name}: {cause}"),
+            None => format!("cannot encode {name}"),
+        },
+        other => format!("cannot encode {name}: {other}"),
+    };
+    Error::Image {
+        path: path.to_path_buf(),
+        message,
+    }
 }
 
 /// Reads a linear float image (EXR or HDR) into a film; PNG is sRGB-decoded.
@@ -224,6 +274,91 @@ pub fn read_image(path: &Path) -> Result<Film> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A disk that fills after `room` bytes.
+    struct FullDisk {
+        data: std::io::Cursor<Vec<u8>>,
+        room: usize,
+    }
+
+    impl Write for FullDisk {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            let left = self.room.saturating_sub(self.data.get_ref().len());
+            if left == 0 {
+                return Err(std::io::Error::from(std::io::ErrorKind::StorageFull));
+            }
+            self.data.write(&buf[..buf.len().min(left)])
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl Seek for FullDisk {
+        fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.data.seek(pos)
+        }
+    }
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("wavetrace-io-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn a_full_disk_is_an_encoding_error_naming_the_output_for_every_format() {
+        let mut film = Film::new(64, 48);
+        for (i, p) in film.pixels.iter_mut().enumerate() {
+            *p = glam::Vec3::splat(i as f32 * 0.37).fract();
+        }
+        let path = Path::new("/renders/out.img");
+        for format in [
+            OutputFormat::Png8,
+            OutputFormat::Png16,
+            OutputFormat::Exr,
+            OutputFormat::Hdr,
+        ] {
+            let mut disk = FullDisk {
+                data: Default::default(),
+                room: 100,
+            };
+            let e = encode_to(&film, &mut disk, format, Look::default())
+                .map_err(|e| encode_error(path, format, e))
+                .expect_err("a full disk must fail the write");
+            let text = e.to_string();
+            assert!(text.starts_with("/renders/out.img: "), "{format:?}: {text}");
+            assert!(!text.contains("decoding"), "{format:?}: {text}");
+            assert!(
+                text.to_lowercase().contains("space") || text.contains("full"),
+                "{format:?} does not give the cause: {text}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_failed_write_keeps_the_old_file_and_leaves_no_temporary() {
+        let dir = scratch("keep");
+        let path = dir.join("frame.png");
+        std::fs::write(&path, b"the user's image").unwrap();
+        let e = write_atomically(&path, |out| {
+            out.write_all(&[7; 10_000]).unwrap();
+            Err(Error::Io {
+                path: path.clone(),
+                source: std::io::Error::from(std::io::ErrorKind::StorageFull),
+            })
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("frame.png"), "{e}");
+        assert_eq!(std::fs::read(&path).unwrap(), b"the user's image");
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().collect();
+        assert_eq!(left.len(), 1, "a temporary was left: {left:?}");
+        // And a write that succeeds replaces it whole.
+        write_atomically(&path, |out| Ok(out.write_all(b"new").unwrap())).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn unknown_extension_is_rejected() {

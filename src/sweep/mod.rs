@@ -6,11 +6,13 @@
 mod svg;
 
 use std::fmt::Write as _;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::image_io::compare::{Metrics, compare};
+use crate::image_io::write_atomically;
 use crate::render::film::Film;
 use crate::settings::{Adaptive, BvhQuality, RenderSettings};
 
@@ -198,20 +200,13 @@ pub fn pareto_table(points: &[SweepPoint]) -> String {
     s
 }
 
-/// Writes `text` to `path` through a temporary file and a rename.
+/// Writes `text` to `path` atomically, like every output.
 pub fn write_text(path: &Path, text: &str) -> Result<()> {
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    if let Err(e) = std::fs::write(&tmp, text) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
+    write_atomically(path, |out| {
+        out.write_all(text.as_bytes()).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })
     })
 }
 
