@@ -355,7 +355,11 @@ mod tests {
         let left: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().collect();
         assert_eq!(left.len(), 1, "a temporary was left: {left:?}");
         // And a write that succeeds replaces it whole.
-        write_atomically(&path, |out| Ok(out.write_all(b"new").unwrap())).unwrap();
+        write_atomically(&path, |out| {
+            out.write_all(b"new").unwrap();
+            Ok(())
+        })
+        .unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"new");
         let _ = std::fs::remove_dir_all(&dir);
     }
