@@ -102,6 +102,7 @@ impl fmt::Display for Summary<'_> {
         let plan = &frame.plan;
         let waves: Vec<&str> = [
             (plan.shadow_wave, "shadow"),
+            (plan.area_wave, "area-light shadow"),
             (plan.reflection_wave, "reflection"),
             (plan.refraction_wave, "refraction"),
         ]

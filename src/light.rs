@@ -28,6 +28,18 @@ pub enum Light<V = DVec3> {
     },
 }
 
+/// What shadow rays do at transmissive surfaces (CONVENTIONS.md,
+/// "Shadows"), for lights of every kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
+pub enum Shadows {
+    /// Every surface blocks shadow rays (Whitted 1980, pbrt's Whitted).
+    #[default]
+    Opaque,
+    /// A shadow ray goes straight through transmissive and blended
+    /// surfaces, times their kt at the crossing angle.
+    Transmissive,
+}
+
 /// A light in render space, as the hot loops read it.
 pub type RenderLight = Light<Vec3A>;
 

@@ -326,7 +326,8 @@ fn run_sweep(args: SweepArgs) -> Result<(), Error> {
         path: args.out_dir.clone(),
         source,
     })?;
-    let grid = sweep::default_grid(&scene.settings);
+    let area_lights = wavetrace::systems::plan::plan_frame(&scene.world).area_wave;
+    let grid = sweep::default_grid(&scene.settings, area_lights);
     let pool = thread_pool(args.threads)?;
     let bar = progress_bar(args.quiet, grid.len() as u64, "sweeping");
     let points = pool.install(|| {

@@ -370,7 +370,8 @@ fn no_shadow_acne_at_any_scale() {
                     }
                     lit += 1;
                     let mut shadowed = true;
-                    shade(&rs, d, &surf, &mut stats, |q| {
+                    let mut area = Default::default();
+                    shade(&rs, d, &surf, &mut stats, &mut area, |q| {
                         shadowed = occluded(&rs, q.origin, q.dir, q.t_max);
                     });
                     if shadowed {

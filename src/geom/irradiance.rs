@@ -89,7 +89,8 @@ pub fn sphere(n: DVec3, center: DVec3, radius: f64) -> f64 {
     // y = -x cot(beta), in [-1, 1] inside the horizon case.
     let y = (-x * cos_beta / sin_beta).clamp(-1.0, 1.0);
     let s = (1.0 - y * y).sqrt();
-    let e = (cos_beta * y.acos() - x * sin_beta * s) / (PI * h * h) + (sin_beta * s / x).atan() / PI;
+    let e =
+        (cos_beta * y.acos() - x * sin_beta * s) / (PI * h * h) + (sin_beta * s / x).atan() / PI;
     (PI * e).max(0.0)
 }
 
@@ -183,7 +184,10 @@ mod tests {
             // Four corner rectangles of s x s meet above the point.
             let expected = 4.0 * howell_corner(s, s, h);
             let got = polygon(n, &v);
-            assert!(rel(got, expected) < 1e-9, "s {s} h {h}: {got} vs {expected}");
+            assert!(
+                rel(got, expected) < 1e-9,
+                "s {s} h {h}: {got} vs {expected}"
+            );
             // Wound the other way it faces away: nothing.
             let mut back = v;
             back.reverse();
@@ -204,7 +208,10 @@ mod tests {
         let v = [o, o + a, o + a + b, o + b];
         let q = quadrature_parallelogram(n, o, a, b, 2000);
         let got = polygon(n, &v);
-        assert!(n.dot(o) < 0.0 && n.dot(o + a + b) > 0.0, "straddles the horizon");
+        assert!(
+            n.dot(o) < 0.0 && n.dot(o + a + b) > 0.0,
+            "straddles the horizon"
+        );
         assert!(rel(got, q) < 1e-5, "{got} vs {q}");
         // Wholly below the horizon.
         assert_eq!(polygon(DVec3::NEG_Y, &square(1.0, 1.0, DVec3::ZERO)), 0.0);
@@ -215,7 +222,11 @@ mod tests {
             DVec3::new(0.5, 1.0, 3.0),
         ];
         let front = (t[1] - t[0]).cross(t[2] - t[0]);
-        let t = if front.dot(t[0]) < 0.0 { t } else { [t[0], t[2], t[1]] };
+        let t = if front.dot(t[0]) < 0.0 {
+            t
+        } else {
+            [t[0], t[2], t[1]]
+        };
         let n = DVec3::new(0.0, 1.0, 0.2).normalize();
         let q = quadrature_triangle(n, t, 3000);
         let got = polygon(n, &t);
@@ -228,7 +239,11 @@ mod tests {
         let d = c.length();
         let axis = c / d;
         let cos_max = (1.0 - r * r / (d * d)).sqrt();
-        let t = if axis.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        let t = if axis.x.abs() < 0.9 {
+            DVec3::X
+        } else {
+            DVec3::Y
+        };
         let u = axis.cross(t).normalize();
         let w = axis.cross(u);
         let mut sum = 0.0;
@@ -256,7 +271,10 @@ mod tests {
                 let got = sphere(n, c, r);
                 let q = quadrature_sphere(n, c, r, 1500);
                 let tol = if q < 1e-9 { 1e-12 } else { 1e-5 * q };
-                assert!((got - q).abs() <= tol, "d {d} beta {beta_deg}: {got} vs {q}");
+                assert!(
+                    (got - q).abs() <= tol,
+                    "d {d} beta {beta_deg}: {got} vs {q}"
+                );
                 let alpha = (r / d).asin();
                 if b + alpha <= PI / 2.0 {
                     let exact = PI * (r / d).powi(2) * b.cos();

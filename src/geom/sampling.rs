@@ -69,7 +69,8 @@ pub fn spherical_triangle(v: [DVec3; 3], u: [f64; 2]) -> Option<DirectionSample>
     let cos_theta = 1.0 - u[1] * (1.0 - cp.dot(b));
     let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
     let dir = (b * cos_theta + orthogonal(cp, b) * sin_theta).normalize();
-    dir.is_finite().then_some(DirectionSample { dir, solid_angle })
+    dir.is_finite()
+        .then_some(DirectionSample { dir, solid_angle })
 }
 
 /// Samples the cone of directions from the point toward a sphere of
@@ -88,7 +89,11 @@ pub fn cone(center: DVec3, radius: f64, u: [f64; 2]) -> Option<DirectionSample> 
     let cos_theta = 1.0 - u[0] * one_minus;
     let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
     let phi = 2.0 * PI * u[1];
-    let t = if axis.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+    let t = if axis.x.abs() < 0.9 {
+        DVec3::X
+    } else {
+        DVec3::Y
+    };
     let e1 = axis.cross(t).normalize();
     let e2 = axis.cross(e1);
     let dir = axis * cos_theta + (e1 * phi.cos() + e2 * phi.sin()) * sin_theta;
@@ -126,10 +131,7 @@ pub fn stratified(i: u32, n: u32, seed: u32) -> [f64; 2] {
     let k = n.isqrt();
     if k * k == n {
         let (a, b) = (i % k, i / k);
-        [
-            (a as f64 + j1) / k as f64,
-            (b as f64 + j2) / k as f64,
-        ]
+        [(a as f64 + j1) / k as f64, (b as f64 + j2) / k as f64]
     } else {
         [(i as f64 + j1) / n as f64, j2]
     }
@@ -186,7 +188,8 @@ mod tests {
         let m = 1500;
         for i in 0..m {
             for j in 0..m - i {
-                let p = v[0] + e1 * ((i as f64 + 1.0 / 3.0) / m as f64)
+                let p = v[0]
+                    + e1 * ((i as f64 + 1.0 / 3.0) / m as f64)
                     + e2 * ((j as f64 + 1.0 / 3.0) / m as f64);
                 let r = p.length();
                 let dw = (p / r).dot(n).abs() / (r * r);

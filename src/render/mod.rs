@@ -18,6 +18,7 @@
 pub mod adaptive;
 pub mod camera;
 pub mod capture;
+pub mod emitters;
 pub mod film;
 pub mod rays;
 pub mod reference;

@@ -6,12 +6,13 @@ use glam::{Vec3, Vec3A};
 use rayon::prelude::*;
 
 use super::camera;
+use super::emitters::AreaScratch;
 use super::film::Film;
 use super::scene::RenderScene;
-use super::shade::{ShadowQuery, SpawnRules, shade};
+use super::shade::{ShadowQuery, SpawnRules, shade, visibility};
 use super::stats::RenderStats;
 use super::surface::surface;
-use super::trace::{intersect, occluded};
+use super::trace::intersect;
 use crate::settings::RenderSettings;
 
 /// Radiance along `o + t d` for a ray of `depth` whose path weight is
@@ -31,14 +32,21 @@ pub fn radiance(
     }
     let s = surface(scene, o, d, &hit);
     let mut queries: Vec<ShadowQuery> = Vec::new();
-    let shaded = shade(scene, d, &s, stats, |q| queries.push(q));
+    let mut scratch = AreaScratch::default();
+    let shaded = shade(scene, d, &s, stats, &mut scratch, |q| queries.push(q));
     let mut l = shaded.local;
     for q in queries {
-        stats.shadow_rays += 1;
-        if occluded(scene, q.origin, q.dir, q.t_max) {
-            stats.shadow_occluded += 1;
+        let v = visibility(scene, q.origin, q.dir, q.t_max);
+        let (rays, occluded) = if q.area {
+            (&mut stats.area_shadow_rays, &mut stats.area_shadow_occluded)
         } else {
-            l += q.contribution;
+            (&mut stats.shadow_rays, &mut stats.shadow_occluded)
+        };
+        *rays += 1;
+        if v == Vec3::ZERO {
+            *occluded += 1;
+        } else {
+            l += q.contribution * v;
         }
     }
     for (ray, refracted) in [

@@ -4,7 +4,10 @@
 //!      + kr L(reflected) + kt L(refracted)`
 //!
 //! [`shade`] computes the local terms, emits one shadow query per light that
-//! can contribute, and returns the weighted reflection and refraction rays.
+//! can contribute (and `light_samples` per area light, `render::emitters`),
+//! and returns the weighted reflection and refraction rays. [`visibility`]
+//! answers a shadow query, opaque or (opted in) through transmissive
+//! surfaces.
 //! The wave loop and the recursive reference integrator both call it, so they
 //! differ only in how they order the work.
 
@@ -12,9 +15,11 @@ use std::f32::consts::FRAC_1_PI;
 
 use glam::{Vec3, Vec3A};
 
+use super::emitters::{AreaScratch, LitHit, area_light_queries};
 use super::scene::{RenderLight, RenderScene};
 use super::stats::RenderStats;
-use super::surface::{Surface, albedo, alpha};
+use super::surface::{Surface, albedo, alpha, surface};
+use super::trace::{intersect, occluded};
 use crate::geom::offset::offset_ray_origin;
 use crate::geom::optics::{fresnel_dielectric, reflect, refract};
 use crate::material::AlphaMode;
@@ -28,6 +33,8 @@ pub struct ShadowQuery {
     pub dir: Vec3A,
     pub t_max: f32,
     pub contribution: Vec3,
+    /// Toward an area light (counted apart from point-like lights).
+    pub area: bool,
 }
 
 /// A reflected or refracted ray and its weight relative to the parent.
@@ -95,16 +102,17 @@ pub struct Shaded {
 /// Relative shortening of a shadow ray towards a point light, so it stops
 /// just before the light (a light is not a surface; this is not a
 /// self-intersection epsilon).
-const SHADOW_END: f32 = 1.0 - 1e-4;
+pub(super) const SHADOW_END: f32 = 1.0 - 1e-4;
 
 /// Shades a hit of the unit-direction ray `d`. Calls `shadow` once per light
-/// that can contribute, in light order.
+/// that can contribute, in light order, then for each area light's samples.
 #[inline]
 pub fn shade(
     scene: &RenderScene,
     d: Vec3A,
     s: &Surface,
     stats: &mut RenderStats,
+    scratch: &mut AreaScratch,
     mut shadow: impl FnMut(ShadowQuery),
 ) -> Shaded {
     let m = &scene.materials[s.material as usize];
@@ -117,11 +125,14 @@ pub fn shade(
         AlphaMode::Blend => alpha(m, &s.uv, s.alpha).clamp(0.0, 1.0),
         _ => 1.0,
     };
+    // Emitters emit from their front side only (CONVENTIONS.md).
     let mut local = match &m.emission_texture {
+        _ if !front => Vec3::ZERO,
         Some(t) if m.emits() => m.emission * t.sample(&s.uv),
         _ => m.emission,
     };
-    let lit = m.is_lit() && scene.shadows;
+    let area_lit = !scene.area_lights.lights.is_empty();
+    let lit = m.is_lit() && (scene.shadows || area_lit);
     let needs_albedo = lit || (m.ambient > 0.0 && scene.ambient_light != Vec3::ZERO);
     let base = if needs_albedo {
         albedo(scene, m, s)
@@ -135,8 +146,8 @@ pub fn shade(
         local *= coverage;
     }
 
-    if lit {
-        let diffuse = m.diffuse * FRAC_1_PI * base;
+    let diffuse = m.diffuse * FRAC_1_PI * base;
+    if lit && scene.shadows {
         for light in &scene.lights {
             let (wi, t_max, dir, e) = match *light {
                 RenderLight::Directional {
@@ -192,8 +203,23 @@ pub fn shade(
                 dir,
                 t_max,
                 contribution,
+                area: false,
             });
         }
+    }
+    if lit && area_lit {
+        let hit = LitHit {
+            p: s.p,
+            p_err: s.p_err,
+            ng,
+            ns,
+            d,
+            diffuse,
+            specular: m.specular,
+            shininess: m.shininess,
+            coverage,
+        };
+        area_light_queries(scene, &hit, stats, scratch, &mut shadow);
     }
 
     let mut kr = m.reflect;
@@ -251,4 +277,64 @@ pub fn shade(
         refracted,
         passed,
     }
+}
+
+/// Most surfaces a transmissive shadow ray crosses before it is taken as
+/// blocked.
+const MAX_CROSSINGS: u32 = 64;
+
+/// What reaches the end of the shadow ray `origin + t dir`, `t < t_max`:
+/// 1 where nothing is in the way, 0 where something blocks it. With
+/// `transmissive_shadows`, a transmissive or blended surface lets through
+/// its kt at the crossing angle (the tint times 1 - F, F the exact Fresnel
+/// reflectance, 0 under total internal reflection) and a blended one also
+/// its uncovered 1 - alpha; the ray goes on unbent.
+pub fn visibility(scene: &RenderScene, origin: Vec3A, dir: Vec3A, t_max: f32) -> Vec3 {
+    if !scene.transmissive_shadows {
+        return if occluded(scene, origin, dir, t_max) {
+            Vec3::ZERO
+        } else {
+            Vec3::ONE
+        };
+    }
+    let unit = dir.normalize();
+    let mut through = Vec3::ONE;
+    let mut o = origin;
+    let mut t_left = t_max;
+    for _ in 0..MAX_CROSSINGS {
+        let hit = intersect(scene, o, dir, t_left);
+        if !hit.is_hit() {
+            return through;
+        }
+        let s = surface(scene, o, dir, &hit);
+        let m = &scene.materials[s.material as usize];
+        let coverage = match m.alpha_mode {
+            AlphaMode::Blend => alpha(m, &s.uv, s.alpha).clamp(0.0, 1.0),
+            _ => 1.0,
+        };
+        let kt = if m.transmits() {
+            let front = unit.dot(s.ng) < 0.0;
+            let ns = if front { s.ns } else { -s.ns };
+            let eta = if front { 1.0 / m.ior } else { m.ior };
+            if refract(unit, ns, eta).is_none() {
+                Vec3::ZERO
+            } else if m.fresnel {
+                m.transmit * (1.0 - fresnel_dielectric(-unit.dot(ns), eta))
+            } else {
+                m.transmit
+            }
+        } else {
+            Vec3::ZERO
+        };
+        through *= Vec3::splat(1.0 - coverage) + coverage * kt;
+        if through.max_element() <= 0.0 {
+            return Vec3::ZERO;
+        }
+        o = offset_ray_origin(s.p, s.p_err, s.ng, dir);
+        t_left -= hit.t;
+        if t_left <= 0.0 {
+            return through;
+        }
+    }
+    Vec3::ZERO
 }

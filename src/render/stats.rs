@@ -9,9 +9,19 @@ pub struct RenderStats {
     pub camera_rays: u64,
     pub reflection_rays: u64,
     pub refraction_rays: u64,
+    /// Shadow rays toward point-like lights (directional, point, spot).
     pub shadow_rays: u64,
     /// Shadow rays that found a blocker.
     pub shadow_occluded: u64,
+    /// Shadow rays toward area lights (emitters).
+    pub area_shadow_rays: u64,
+    pub area_shadow_occluded: u64,
+    /// Area lights (or parts of one) not sampled: below the horizon or
+    /// facing away.
+    pub area_skipped_behind: u64,
+    /// Area lights (or parts of one) skipped: their bound is below
+    /// `min_weight` of the hit's bound (`render::emitters`).
+    pub area_skipped_negligible: u64,
     /// Lights not traced towards: behind the surface.
     pub shadow_skipped_behind: u64,
     /// Lights not traced towards: no power reaches the point (outside a
@@ -30,13 +40,19 @@ pub struct RenderStats {
 
 impl RenderStats {
     pub fn rays_traced(&self) -> u64 {
-        self.camera_rays + self.reflection_rays + self.refraction_rays + self.shadow_rays
+        self.camera_rays
+            + self.reflection_rays
+            + self.refraction_rays
+            + self.shadow_rays
+            + self.area_shadow_rays
     }
     pub fn rays_skipped(&self) -> u64 {
         self.shadow_skipped_behind
             + self.shadow_skipped_dark
             + self.culled_weight
             + self.culled_depth
+            + self.area_skipped_behind
+            + self.area_skipped_negligible
     }
 }
 
@@ -47,6 +63,10 @@ impl AddAssign for RenderStats {
         self.refraction_rays += o.refraction_rays;
         self.shadow_rays += o.shadow_rays;
         self.shadow_occluded += o.shadow_occluded;
+        self.area_shadow_rays += o.area_shadow_rays;
+        self.area_shadow_occluded += o.area_shadow_occluded;
+        self.area_skipped_behind += o.area_skipped_behind;
+        self.area_skipped_negligible += o.area_skipped_negligible;
         self.shadow_skipped_behind += o.shadow_skipped_behind;
         self.shadow_skipped_dark += o.shadow_skipped_dark;
         self.culled_weight += o.culled_weight;
@@ -69,12 +89,19 @@ impl fmt::Display for RenderStats {
             self.reflection_rays,
             self.refraction_rays
         )?;
+        if self.area_shadow_rays > 0 {
+            writeln!(
+                f,
+                "area lights  {:>12}  shadow rays, {} occluded",
+                self.area_shadow_rays, self.area_shadow_occluded
+            )?;
+        }
         writeln!(
             f,
             "rays skipped {:>12}  (light behind surface {}, no light reaching {}, weight < min_weight {}, beyond max_depth {})",
             self.rays_skipped(),
-            self.shadow_skipped_behind,
-            self.shadow_skipped_dark,
+            self.shadow_skipped_behind + self.area_skipped_behind,
+            self.shadow_skipped_dark + self.area_skipped_negligible,
             self.culled_weight,
             self.culled_depth
         )?;

@@ -1,6 +1,7 @@
 //! The breadth-first Whitted wave loop of one tile.
 //!
-//! camera rays -> loop { intersect -> shade -> shadow any-hit -> next wave }
+//! camera rays -> loop { intersect -> shade -> shadow any-hit (point-like
+//! lights, then area lights) -> next wave }
 //!
 //! Whitted's model is linear in the reflected and refracted radiance, so the
 //! recursion flattens into independent weighted rays: each hit adds
@@ -12,9 +13,10 @@
 use glam::{Vec3, Vec3A};
 
 use super::camera;
+use super::emitters::AreaScratch;
 use super::rays::{HitBatch, RayKind, ShadowBatch, Wave};
 use super::scene::RenderScene;
-use super::shade::{SpawnRules, shade};
+use super::shade::{SpawnRules, shade, visibility};
 use super::stats::RenderStats;
 use super::surface::surface;
 use super::tiles::Tile;
@@ -27,6 +29,9 @@ pub struct Workspace {
     next: Wave,
     hits: HitBatch,
     shadows: ShadowBatch,
+    /// Shadow rays toward area lights: a wave of their own.
+    area_shadows: ShadowBatch,
+    area: AreaScratch,
 }
 
 impl Workspace {
@@ -36,6 +41,8 @@ impl Workspace {
             next: Wave::with_capacity(rays_per_tile),
             hits: HitBatch::with_capacity(rays_per_tile),
             shadows: ShadowBatch::with_capacity(rays_per_tile),
+            area_shadows: ShadowBatch::default(),
+            area: AreaScratch::default(),
         }
     }
 }
@@ -157,12 +164,18 @@ impl<'a> Stages<'a> {
                 next,
                 hits,
                 shadows,
+                area_shadows,
+                area,
             } = ws;
             observer.wave(current);
             self.intersect(current, hits);
-            self.shade(current, hits, next, shadows);
+            self.shade(current, hits, next, shadows, area_shadows, area);
             observer.shadows(shadows);
             self.shadow(shadows);
+            if !area_shadows.rays.is_empty() {
+                observer.shadows(area_shadows);
+                self.area_shadow(area_shadows);
+            }
             std::mem::swap(&mut ws.current, &mut ws.next);
             ws.next.clear();
         }
@@ -188,8 +201,17 @@ impl<'a> Stages<'a> {
 
     /// Shades every hit of `wave`: local terms to the pixels, shadow
     /// queries to `shadows`, admitted secondary rays to `next`.
-    fn shade(&mut self, wave: &Wave, hits: &HitBatch, next: &mut Wave, shadows: &mut ShadowBatch) {
+    fn shade(
+        &mut self,
+        wave: &Wave,
+        hits: &HitBatch,
+        next: &mut Wave,
+        shadows: &mut ShadowBatch,
+        area_shadows: &mut ShadowBatch,
+        area: &mut AreaScratch,
+    ) {
         shadows.clear();
+        area_shadows.clear();
         let scene = self.scene;
         for i in 0..wave.len() {
             let pixel = wave.paths.pixel[i];
@@ -207,10 +229,15 @@ impl<'a> Stages<'a> {
             };
             let d = wave.rays.direction(i);
             let s = surface(scene, wave.rays.origin(i), d, &hit);
-            let shaded = shade(scene, d, &s, self.stats, |q| {
-                shadows.rays.push(q.origin, q.dir, q.t_max);
-                shadows.contribution.push(weight * q.contribution);
-                shadows.pixel.push(pixel);
+            let shaded = shade(scene, d, &s, self.stats, area, |q| {
+                let batch = if q.area {
+                    &mut *area_shadows
+                } else {
+                    &mut *shadows
+                };
+                batch.rays.push(q.origin, q.dir, q.t_max);
+                batch.contribution.push(weight * q.contribution);
+                batch.pixel.push(pixel);
             });
             self.out[pixel as usize] += weight * shaded.local;
             let depth = wave.paths.depth[i];
@@ -231,6 +258,10 @@ impl<'a> Stages<'a> {
     fn shadow(&mut self, shadows: &ShadowBatch) {
         let rays = &shadows.rays;
         self.stats.shadow_rays += rays.len() as u64;
+        if self.scene.transmissive_shadows {
+            self.stats.shadow_occluded += self.attenuated(shadows);
+            return;
+        }
         for j in 0..rays.len() {
             if occluded(self.scene, rays.origin(j), rays.direction(j), rays.t_max[j]) {
                 self.stats.shadow_occluded += 1;
@@ -238,5 +269,27 @@ impl<'a> Stages<'a> {
                 self.out[shadows.pixel[j] as usize] += shadows.contribution[j];
             }
         }
+    }
+
+    /// The area-light shadow wave.
+    fn area_shadow(&mut self, shadows: &ShadowBatch) {
+        self.stats.area_shadow_rays += shadows.rays.len() as u64;
+        self.stats.area_shadow_occluded += self.attenuated(shadows);
+    }
+
+    /// Adds each shadow ray's contribution times its [`visibility`];
+    /// returns how many were blocked.
+    fn attenuated(&mut self, shadows: &ShadowBatch) -> u64 {
+        let rays = &shadows.rays;
+        let mut blocked = 0;
+        for j in 0..rays.len() {
+            let v = visibility(self.scene, rays.origin(j), rays.direction(j), rays.t_max[j]);
+            if v == Vec3::ZERO {
+                blocked += 1;
+            } else {
+                self.out[shadows.pixel[j] as usize] += shadows.contribution[j] * v;
+            }
+        }
+        blocked
     }
 }

@@ -34,6 +34,8 @@ pub struct Scene {
     pub background: Vec3,
     /// The ambient term Ia of Whitted's model.
     pub ambient_light: Vec3,
+    /// Opaque (default) or transmissive shadows.
+    pub shadows: crate::light::Shadows,
     /// Where the scene came from, for messages.
     pub source: PathBuf,
     /// Things the loader skipped and why (one line each), for the user.

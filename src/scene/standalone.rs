@@ -82,7 +82,11 @@ pub fn gltf_scene(path: &Path, animation: Option<&str>) -> Result<Scene> {
         }
         None => None,
     };
-    let no_lights = imported.lights.is_empty();
+    // A model with neither lights nor emitters gets a key light and some
+    // ambient; one with emitters is lit by them alone (they are area
+    // lights), as its author lit it.
+    let emits = world.query::<&Material>().iter().any(|m| m.emits());
+    let no_lights = imported.lights.is_empty() && !emits;
     if no_lights {
         let light = Light::Directional {
             direction: DVec3::NEG_Y,
@@ -99,6 +103,7 @@ pub fn gltf_scene(path: &Path, animation: Option<&str>) -> Result<Scene> {
         settings,
         background: Vec3::splat(BACKGROUND),
         ambient_light: Vec3::splat(if no_lights { DEFAULT_AMBIENT } else { 0.0 }),
+        shadows: Default::default(),
         source: path.to_path_buf(),
         warnings: imported.warnings,
         frame: clip.as_ref().map(|a| a.frames.0),
@@ -131,6 +136,7 @@ pub fn mesh_scene(path: &Path) -> Result<Scene> {
         settings: RenderSettings::default(),
         background: Vec3::splat(BACKGROUND),
         ambient_light: Vec3::splat(DEFAULT_AMBIENT),
+        shadows: Default::default(),
         source: path.to_path_buf(),
         warnings,
         animation: None,

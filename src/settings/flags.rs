@@ -50,6 +50,16 @@ pub fn parse_size(s: &str) -> Result<u32, String> {
     Ok(v)
 }
 
+/// Shadow rays per area light: 1 to `RenderSettings::MAX_LIGHT_SAMPLES`.
+pub fn parse_light_samples(s: &str) -> Result<u32, String> {
+    let v = parse_at_least(s, 1)?;
+    let max = super::RenderSettings::MAX_LIGHT_SAMPLES;
+    if v > max {
+        return Err(format!("{v} is out of range: it must be at most {max}"));
+    }
+    Ok(v)
+}
+
 /// A whole number of at least 0 (depths, levels, frames).
 pub fn parse_natural(s: &str) -> Result<u32, String> {
     parse_at_least(s, 0)
@@ -117,6 +127,10 @@ pub struct Overrides {
     /// BVH build preset: fastest, very-fast, fast, medium, slow, very-slow.
     #[arg(long, value_parser = BvhQuality::parse)]
     pub bvh_quality: Option<BvhQuality>,
+    /// Shadow rays per area light per lit hit (a square k*k is a
+    /// stratified k x k pattern).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_light_samples)]
+    pub light_samples: Option<u32>,
 }
 
 impl Overrides {
@@ -131,6 +145,7 @@ impl Overrides {
         s.exposure = self.exposure.unwrap_or(s.exposure);
         s.tonemap = self.tonemap.unwrap_or(s.tonemap);
         s.bvh_quality = self.bvh_quality.unwrap_or(s.bvh_quality);
+        s.light_samples = self.light_samples.unwrap_or(s.light_samples);
         if self.adaptive_threshold.is_some() || self.adaptive_level.is_some() {
             let a = s.adaptive.unwrap_or_default();
             s.adaptive = Some(Adaptive {

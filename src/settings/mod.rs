@@ -27,6 +27,9 @@ pub struct RenderSettings {
     pub adaptive: Option<Adaptive>,
     /// BVH builder preset.
     pub bvh_quality: BvhQuality,
+    /// Shadow rays per area light per lit hit: a square k*k is a
+    /// stratified k x k pattern.
+    pub light_samples: u32,
 }
 
 /// Whitted's (1980) adaptive anti-aliasing: trace pixel corners and
@@ -117,6 +120,7 @@ impl Default for RenderSettings {
             tonemap: Tonemap::Clamp,
             adaptive: None,
             bvh_quality: BvhQuality::Medium,
+            light_samples: 4,
         }
     }
 }
@@ -158,6 +162,8 @@ impl RenderSettings {
 
     pub const REFERENCE_SPP: u32 = 256;
     pub const REFERENCE_MAX_DEPTH: u32 = 32;
+    /// Most shadow rays per area light per hit.
+    pub const MAX_LIGHT_SAMPLES: u32 = 4096;
 
     /// Checks the ranges the renderer relies on.
     pub fn validate(&self) -> Result<(), String> {
@@ -184,6 +190,13 @@ impl RenderSettings {
             return Err(format!(
                 "samples_per_pixel = {} exceeds 64*64",
                 self.samples_per_pixel
+            ));
+        }
+        if !(1..=Self::MAX_LIGHT_SAMPLES).contains(&self.light_samples) {
+            return Err(format!(
+                "light_samples = {} must be between 1 and {}",
+                self.light_samples,
+                Self::MAX_LIGHT_SAMPLES
             ));
         }
         if self.max_depth > 64 {

@@ -30,14 +30,15 @@ pub struct SweepPoint {
 }
 
 impl SweepPoint {
-    /// "grid 16, depth 8, min weight 0.0001, BVH medium".
+    /// "grid 16, depth 8, min weight 0.0001, BVH medium, light samples 4".
     pub fn knobs(&self) -> String {
         format!(
-            "{}, depth {}, min weight {}, BVH {}",
+            "{}, depth {}, min weight {}, BVH {}, light samples {}",
             self.anti_aliasing(),
             self.settings.max_depth,
             self.settings.min_weight,
-            self.settings.bvh_quality.name()
+            self.settings.bvh_quality.name(),
+            self.settings.light_samples
         )
     }
 
@@ -51,8 +52,9 @@ impl SweepPoint {
 }
 
 /// The knob grid: anti-aliasing (regular k x k grids and Whitted's adaptive
-/// scheme) x max depth x culling weight x BVH preset.
-pub fn default_grid(base: &RenderSettings) -> Vec<RenderSettings> {
+/// scheme) x max depth x culling weight x BVH preset; for a scene with area
+/// lights, `light_samples` (1, 4, 16, 64) takes the BVH preset's place.
+pub fn default_grid(base: &RenderSettings, area_lights: bool) -> Vec<RenderSettings> {
     let mut aa: Vec<(u32, Option<Adaptive>)> = [1, 4, 9, 16, 36, 64].map(|n| (n, None)).to_vec();
     for (threshold, max_level) in [
         (0.2, 1),
@@ -74,13 +76,27 @@ pub fn default_grid(base: &RenderSettings) -> Vec<RenderSettings> {
     for &(spp, adaptive) in &aa {
         for max_depth in [3, 8] {
             for min_weight in [1e-4, 1e-2] {
-                for bvh_quality in [BvhQuality::Fastest, BvhQuality::Medium] {
+                let third: &[(BvhQuality, u32)] = if area_lights {
+                    &[
+                        (BvhQuality::Medium, 1),
+                        (BvhQuality::Medium, 4),
+                        (BvhQuality::Medium, 16),
+                        (BvhQuality::Medium, 64),
+                    ]
+                } else {
+                    &[
+                        (BvhQuality::Fastest, base.light_samples),
+                        (BvhQuality::Medium, base.light_samples),
+                    ]
+                };
+                for &(bvh_quality, light_samples) in third {
                     out.push(RenderSettings {
                         samples_per_pixel: spp,
                         adaptive,
                         max_depth,
                         min_weight,
                         bvh_quality,
+                        light_samples,
                         ..*base
                     });
                 }
@@ -144,7 +160,7 @@ pub fn mark_pareto(points: &mut [SweepPoint]) {
 
 pub fn csv(points: &[SweepPoint]) -> String {
     let mut s = String::from(
-        "anti_aliasing,samples_per_pixel,adaptive_threshold,adaptive_level,max_depth,min_weight,bvh_quality,seconds,rays,rmse,psnr,mean_abs,max_abs,rel_mse,pareto\n",
+        "anti_aliasing,samples_per_pixel,adaptive_threshold,adaptive_level,max_depth,min_weight,bvh_quality,light_samples,seconds,rays,rmse,psnr,mean_abs,max_abs,rel_mse,pareto\n",
     );
     for p in points {
         let st = &p.settings;
@@ -154,7 +170,7 @@ pub fn csv(points: &[SweepPoint]) -> String {
         let m = &p.metrics;
         let _ = writeln!(
             s,
-            "{},{},{th},{lv},{},{},{},{:.6},{},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{}",
+            "{},{},{th},{lv},{},{},{},{},{:.6},{},{:.6e},{:.3},{:.6e},{:.6e},{:.6e},{}",
             if st.adaptive.is_some() {
                 "adaptive"
             } else {
@@ -164,6 +180,7 @@ pub fn csv(points: &[SweepPoint]) -> String {
             st.max_depth,
             st.min_weight,
             st.bvh_quality.name(),
+            st.light_samples,
             p.seconds,
             p.rays,
             m.rmse,
@@ -182,16 +199,17 @@ pub fn pareto_table(points: &[SweepPoint]) -> String {
     let mut front: Vec<&SweepPoint> = points.iter().filter(|p| p.pareto).collect();
     front.sort_by(|a, b| a.seconds.total_cmp(&b.seconds));
     let mut s = String::from(
-        "| anti-aliasing | max depth | min weight | BVH | time (s) | RMSE | PSNR (dB) |\n|---|---|---|---|---|---|---|\n",
+        "| anti-aliasing | max depth | min weight | BVH | light samples | time (s) | RMSE | PSNR (dB) |\n|---|---|---|---|---|---|---|---|\n",
     );
     for p in front {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {:.3} | {:.2e} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.2e} | {:.1} |",
             p.anti_aliasing(),
             p.settings.max_depth,
             p.settings.min_weight,
             p.settings.bvh_quality.name(),
+            p.settings.light_samples,
             p.seconds,
             p.metrics.rmse,
             p.metrics.psnr
@@ -285,8 +303,15 @@ mod tests {
 
     #[test]
     fn grid_covers_every_knob() {
-        let g = default_grid(&RenderSettings::default());
+        let g = default_grid(&RenderSettings::default(), false);
         assert_eq!(g.len(), 12 * 2 * 2 * 2);
+        let a = default_grid(&RenderSettings::default(), true);
+        assert_eq!(a.len(), 12 * 2 * 2 * 4);
+        assert!(
+            [1, 4, 16, 64]
+                .iter()
+                .all(|&n| a.iter().any(|s| s.light_samples == n))
+        );
         assert!(
             g.iter().any(|s| s.adaptive.is_some()) && g.iter().any(|s| s.samples_per_pixel == 64)
         );

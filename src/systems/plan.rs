@@ -23,20 +23,29 @@ pub struct FramePlan {
     pub dark_lights: u32,
     /// Some used material emits.
     pub emission: bool,
+    /// Some object other than an infinite plane emits and some used
+    /// material is lit: area-light shadow rays exist.
+    pub area_wave: bool,
     /// Materials referenced by at least one object.
     pub used_materials: Vec<Entity>,
 }
 
 pub fn plan_frame(world: &World) -> FramePlan {
     let mut used: Vec<Entity> = Vec::new();
-    for (_, m, slots) in world
+    let mut emitter = false;
+    for (shape, m, slots) in world
         .query::<(&Shape, &MaterialRef, Option<&MaterialSlots>)>()
         .iter()
     {
+        let first = used.len();
         match slots {
             Some(s) => used.extend(&s.0),
             None => used.push(m.0),
         }
+        emitter |= !matches!(shape, Shape::Plane)
+            && used[first..]
+                .iter()
+                .any(|&e| world.get::<&Material>(e).is_ok_and(|m| m.emits()));
     }
     used.sort_by_key(|e| e.to_bits());
     used.dedup();
@@ -63,6 +72,7 @@ pub fn plan_frame(world: &World) -> FramePlan {
             plan.refraction_wave |= material.transmits();
             plan.shadow_wave |= material.is_lit() && !plan.lights.is_empty();
             plan.emission |= material.emits();
+            plan.area_wave |= material.is_lit() && emitter;
         }
     }
     plan.used_materials = used;

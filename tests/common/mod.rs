@@ -147,6 +147,7 @@ pub fn build_scene(
         settings: wavetrace::RenderSettings::default(),
         background,
         ambient_light: Vec3::ZERO,
+        shadows: Default::default(),
         source: "generated".into(),
         warnings: Vec::new(),
         animation: None,

@@ -37,6 +37,7 @@ impl Validator<'_> {
                 }
             }),
             bvh_quality: r.bvh_quality.unwrap_or_default(),
+            light_samples: r.light_samples.unwrap_or(d.light_samples),
         };
         s.validate().map_err(|m| {
             let field = [
@@ -45,6 +46,7 @@ impl Validator<'_> {
                 "samples_per_pixel",
                 "max_depth",
                 "min_weight",
+                "light_samples",
                 "exposure",
             ]
             .into_iter()

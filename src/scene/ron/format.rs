@@ -19,6 +19,8 @@ pub struct SceneFile {
     #[serde(default)]
     pub ambient_light: Option<Rgb>,
     #[serde(default)]
+    pub shadows: Option<crate::light::Shadows>,
+    #[serde(default)]
     pub materials: BTreeMap<String, MaterialDesc>,
     #[serde(default)]
     pub lights: Vec<LightDesc>,
@@ -99,6 +101,7 @@ pub struct RenderDesc {
     pub tonemap: Option<crate::color::Tonemap>,
     pub adaptive: Option<AdaptiveDesc>,
     pub bvh_quality: Option<crate::settings::BvhQuality>,
+    pub light_samples: Option<u32>,
 }
 
 /// `exposure: 0.5` or `exposure: Auto`.

@@ -107,6 +107,7 @@ impl Validator<'_> {
             settings,
             background,
             ambient_light,
+            shadows: file.shadows.unwrap_or_default(),
             source: self.file.to_path_buf(),
             warnings,
             animation,
