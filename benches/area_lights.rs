@@ -1,6 +1,9 @@
 //! Area lights: what a 10,000-triangle emissive mesh costs beside one quad
 //! light of the same size and radiance (the same image, up to rounding), and
-//! the Cornell box at 1, 4, 16 and 64 light samples.
+//! time against error on the Cornell box at 1, 4, 16 and 64 light samples,
+//! for the exact-term ratio estimator that `render` uses and for plain area
+//! sampling with the same shadow rays, against the ratio estimator at 1024.
+//! The errors are printed before the timings.
 //!
 //! cargo bench --bench area_lights
 
@@ -8,6 +11,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use wavetrace::image_io::compare::compare;
+use wavetrace::render::render_frame;
+use wavetrace::render::scene::AreaEstimator;
+use wavetrace::systems::run_frame_systems;
 use wavetrace::{parse_scene, render_scene};
 
 /// A floor, a sphere casting a soft shadow, and the lamp `lamp` (RON).
@@ -75,23 +82,47 @@ fn emitter_count(c: &mut Criterion) {
     group.finish();
 }
 
-fn cornell_light_samples(c: &mut Criterion) {
+fn cornell_time_against_error(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell.ron");
+    let mut scene = wavetrace::load_scene(&path).expect("shipped scene");
+    scene.settings.width = 256;
+    scene.settings.height = 256;
+    let mut rs = run_frame_systems(&mut scene).render;
+    let settings = scene.settings;
+    let render = |rs: &mut wavetrace::render::scene::RenderScene, n: u32| {
+        let mut s = settings;
+        s.light_samples = n;
+        rs.area_lights.samples = n;
+        render_frame(rs, &s, &|_| {}).0
+    };
+    rs.area_lights.estimator = AreaEstimator::Exact;
+    let reference = render(&mut rs, 1024);
+    let estimators = [
+        ("exact_ratio", AreaEstimator::Exact),
+        ("area_sampling", AreaEstimator::AreaSampling),
+    ];
+    for (name, estimator) in estimators {
+        rs.area_lights.estimator = estimator;
+        for n in [1u32, 4, 16, 64] {
+            let m = compare(&render(&mut rs, n), &reference, 1.0 / 255.0).expect("same size");
+            println!(
+                "cornell 256x256 {name} light_samples {n}: rmse {:.4e}",
+                m.rmse
+            );
+        }
+    }
     let mut group = c.benchmark_group("cornell_256x256");
     group.sample_size(10);
-    for n in [1u32, 4, 16, 64] {
-        group.bench_with_input(BenchmarkId::new("light_samples", n), &n, |b, &n| {
-            b.iter(|| {
-                let mut scene = wavetrace::load_scene(&path).expect("shipped scene");
-                scene.settings.width = 256;
-                scene.settings.height = 256;
-                scene.settings.light_samples = n;
-                render_scene(&mut scene, &|_| {}).stats.area_shadow_rays
-            })
-        });
+    for (name, estimator) in estimators {
+        rs.area_lights.estimator = estimator;
+        for n in [1u32, 4, 16, 64] {
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |b, &n| {
+                b.iter(|| render(&mut rs, n).pixels.len())
+            });
+        }
     }
     group.finish();
 }
 
-criterion_group!(benches, emitter_count, cornell_light_samples);
+criterion_group!(benches, emitter_count, cornell_time_against_error);
 criterion_main!(benches);

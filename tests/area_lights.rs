@@ -163,7 +163,7 @@ fn a_triangle_light_matches_quadrature() {
 fn a_light_cut_by_the_horizon_matches_quadrature() {
     // A point on a wall at x = 1 facing -x; the lamp spans x in [0, 2] above,
     // so half of it is behind the wall's plane.
-    let text = |samples: u32| {
+    let text = |samples: u32, lamp_ron: &str| {
         format!(
             r#"Scene(
         camera: (position: (0.5, 0.5, 0.0), look_at: (1.0, 0.5, 0.0), vfov_deg: 1.0),
@@ -175,18 +175,21 @@ fn a_light_cut_by_the_horizon_matches_quadrature() {
         objects: [
             (name: "wall", shape: Quad(half_size: (1.0, 1.0)), material: "white",
                 transform: (translation: (1.0, 0.5, 0.0), rotation: (0.0, 0.0, 90.0))),
-            {}
+            {lamp_ron}
         ],
-    )"#,
-            lamp(1.0, 1.0, 2.0, 0.0)
+    )"#
         )
     };
     let p = DVec3::new(1.0, 0.5, 0.0);
     let f = quadrature(p, DVec3::NEG_X, (0.0, 2.0, -1.0, 1.0, 2.0), 4000, |_, _| {
         true
     });
-    for samples in [1, 9] {
-        let mut scene = parse_scene(&text(samples), Path::new("wall.ron")).unwrap();
+    // The lamp as one quad, and as a 40 x 40 grid whose flat patches the
+    // horizon cuts (so they are summed triangle by triangle there).
+    let quad = lamp(1.0, 1.0, 2.0, 0.0);
+    let grid = grid_lamp((0.0, 2.0, -1.0, 1.0, 2.0), 40, 40);
+    for (samples, lamp_ron) in [(1, &quad), (9, &quad), (4, &grid)] {
+        let mut scene = parse_scene(&text(samples, lamp_ron), Path::new("wall.ron")).unwrap();
         let got = render_scene(&mut scene, &|_| {}).film.get(0, 0).x as f64;
         assert!(
             rel(got, radiance(LE * f)) < 2e-5,
@@ -406,16 +409,15 @@ fn transmissive_shadows_are_opt_in_and_tinted_by_kt() {
     );
 }
 
-#[test]
-fn a_10000_triangle_lamp_costs_its_samples_not_its_triangles() {
-    // One 1 x 1 lamp as a quad, and as a 50 x 100 grid of 10,000 triangles:
-    // the same light, so the same exact term, and the same shadow rays.
-    let (nx, nz) = (50usize, 100usize);
+/// A downward-facing lamp over [x0, x1] x [z0, z1] at height h as an
+/// nx x nz grid of cells, two triangles each.
+fn grid_lamp((x0, x1, z0, z1, h): (f64, f64, f64, f64, f64), nx: usize, nz: usize) -> String {
     let mut positions = String::new();
     for j in 0..=nz {
         for i in 0..=nx {
-            let (x, z) = (i as f64 / nx as f64 - 0.5, j as f64 / nz as f64 - 0.5);
-            positions += &format!("({x}, 2.0, {z}),");
+            let x = x0 + (x1 - x0) * i as f64 / nx as f64;
+            let z = z0 + (z1 - z0) * j as f64 / nz as f64;
+            positions += &format!("({x}, {h}, {z}),");
         }
     }
     let mut indices = String::new();
@@ -426,9 +428,16 @@ fn a_10000_triangle_lamp_costs_its_samples_not_its_triangles() {
             indices += &format!("{a},{b},{c},{a},{c},{d},");
         }
     }
-    let mesh = format!(
+    format!(
         r#"(name: "lamp", shape: Mesh(positions: [{positions}], indices: [{indices}]), material: "lamp"),"#
-    );
+    )
+}
+
+#[test]
+fn a_10000_triangle_lamp_costs_its_samples_not_its_triangles() {
+    // One 1 x 1 lamp as a quad, and as a 50 x 100 grid of 10,000 triangles:
+    // the same light, so the same exact term, and the same shadow rays.
+    let mesh = grid_lamp((-0.5, 0.5, -0.5, 0.5, 2.0), 50, 100);
     let render = |lamp: &str| {
         let text = format!(
             r#"Scene(
@@ -458,5 +467,36 @@ fn a_10000_triangle_lamp_costs_its_samples_not_its_triangles() {
             (*a - *b).abs().max_element() <= 1e-5 * a.max_element().max(1e-3),
             "{a} vs {b}"
         );
+    }
+}
+
+#[test]
+fn the_area_sampling_baseline_converges_to_the_exact_term() {
+    // The benchmark's baseline must estimate the same light: under a square
+    // lamp and a sphere lamp, unshadowed, at many samples.
+    for lamp_ron in [
+        lamp(0.5, 0.0, 2.0, 0.0),
+        r#"(name: "ball", shape: Sphere(radius: 0.5), material: "lamp", transform: (translation: (1.0, 2.0, 0.0))),"#.to_string(),
+    ] {
+        let text = format!(
+            r#"Scene(
+            camera: (position: (0.0, 0.2, 0.0), look_at: (0.0, 0.0, 0.0), up: (0.0, 0.0, 1.0), vfov_deg: 1.0),
+            render: (width: 1, height: 1, light_samples: 4096),
+            materials: {{
+                "white": (albedo: (1.0, 1.0, 1.0), ambient: 0.0),
+                "lamp": (diffuse: 0.0, ambient: 0.0, emission: (3.0, 3.0, 3.0)),
+            }},
+            objects: [ (name: "floor", shape: Quad(half_size: (100.0, 100.0)), material: "white"), {lamp_ron} ],
+        )"#
+        );
+        let mut scene = parse_scene(&text, Path::new("baseline.ron")).unwrap();
+        let mut rs = common::extract(&mut scene);
+        let settings = scene.settings;
+        let exact = wavetrace::render::render_frame(&rs, &settings, &|_| {}).0.get(0, 0).x;
+        rs.area_lights.estimator = wavetrace::render::scene::AreaEstimator::AreaSampling;
+        let (film, stats) = wavetrace::render::render_frame(&rs, &settings, &|_| {});
+        let plain = film.get(0, 0).x;
+        assert!(stats.area_shadow_rays > 0);
+        assert!(((plain - exact) / exact).abs() < 0.01, "{plain} vs {exact}");
     }
 }

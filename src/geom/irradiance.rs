@@ -49,15 +49,24 @@ pub fn polygon(n: DVec3, v: &[DVec3]) -> f64 {
     }
     let mut sum = 0.0;
     for i in 0..count {
-        let a = clipped[i];
-        let b = clipped[(i + 1) % count];
-        let c = a.cross(b);
-        let len = c.length();
-        if len > 0.0 {
-            sum += len.atan2(a.dot(b)) * n.dot(c) / len;
-        }
+        sum += edge(n, clipped[i], clipped[(i + 1) % count]);
     }
     (-0.5 * sum).max(0.0)
+}
+
+/// One edge's term of Lambert's sum, `angle(a, b) n . normalize(a x b)`:
+/// a polygon's `E / Le` is -1/2 the sum over its edges wound
+/// counter-clockwise as seen from the point. The terms of an edge shared by
+/// two such polygons cancel.
+#[inline]
+pub fn edge(n: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let c = a.cross(b);
+    let len = c.length();
+    if len > 0.0 {
+        len.atan2(a.dot(b)) * n.dot(c) / len
+    } else {
+        0.0
+    }
 }
 
 /// A sphere of `radius` at `center` (relative to the point), emitting

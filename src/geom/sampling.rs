@@ -12,8 +12,6 @@ use std::f64::consts::PI;
 
 use glam::DVec3;
 
-use super::irradiance::angle_between;
-
 /// A direction sampled uniformly in solid angle, and that solid angle.
 #[derive(Clone, Copy, Debug)]
 pub struct DirectionSample {
@@ -35,42 +33,81 @@ fn orthogonal(v: DVec3, w: DVec3) -> DVec3 {
     (v - w * v.dot(w)).normalize_or_zero()
 }
 
+/// A spherical triangle prepared for sampling: what Arvo's method needs
+/// that does not depend on the sample, computed once per point and
+/// triangle.
+#[derive(Clone, Copy, Debug)]
+pub struct SphericalTriangle {
+    a: DVec3,
+    b: DVec3,
+    /// The unit direction in the plane of a and c, orthogonal to a.
+    c_perp: DVec3,
+    cos_alpha: f64,
+    sin_alpha: f64,
+    cos_c: f64,
+    pub solid_angle: f64,
+}
+
+impl SphericalTriangle {
+    /// The spherical triangle that the triangle `v` (relative to the point)
+    /// subtends; `None` when it subtends no solid angle (seen edge-on, or
+    /// degenerate).
+    pub fn new(v: [DVec3; 3]) -> Option<Self> {
+        let [a, b, c] = v.map(|p| p.normalize_or_zero());
+        let solid_angle = triangle_solid_angle(a, b, c);
+        if !(solid_angle > 0.0) {
+            return None;
+        }
+        let n_ab = a.cross(b).normalize_or_zero();
+        let n_ca = c.cross(a).normalize_or_zero();
+        let c_perp = orthogonal(c, a);
+        if n_ab == DVec3::ZERO || n_ca == DVec3::ZERO || c_perp == DVec3::ZERO {
+            return None;
+        }
+        // The spherical angle at a, from its sides' plane normals (no trig).
+        Some(Self {
+            a,
+            b,
+            c_perp,
+            cos_alpha: n_ab.dot(-n_ca).clamp(-1.0, 1.0),
+            sin_alpha: n_ab.cross(-n_ca).length(),
+            cos_c: a.dot(b),
+            solid_angle,
+        })
+    }
+
+    /// The direction at `u` in [0, 1)^2, uniform in solid angle.
+    pub fn sample(&self, u: [f64; 2]) -> Option<DVec3> {
+        let (a, b) = (self.a, self.b);
+        let (cos_alpha, sin_alpha) = (self.cos_alpha, self.sin_alpha);
+        // Sample the sub-triangle area A' = u0 A, as an angle sum A' + pi.
+        let (sin_ap, cos_ap) = (PI + u[0] * self.solid_angle).sin_cos();
+        let sin_phi = sin_ap * cos_alpha - cos_ap * sin_alpha;
+        let cos_phi = cos_ap * cos_alpha + sin_ap * sin_alpha;
+        let k1 = cos_phi + cos_alpha;
+        let k2 = sin_phi - sin_alpha * self.cos_c;
+        let cos_bp = ((k2 + (k2 * cos_phi - k1 * sin_phi) * cos_alpha)
+            / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha))
+            .clamp(-1.0, 1.0);
+        let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
+        // c' on the arc from a to c, then the direction on the arc from b
+        // to c'.
+        let cp = a * cos_bp + self.c_perp * sin_bp;
+        let cos_theta = 1.0 - u[1] * (1.0 - cp.dot(b));
+        let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+        let dir = (b * cos_theta + orthogonal(cp, b) * sin_theta).normalize();
+        dir.is_finite().then_some(dir)
+    }
+}
+
 /// Samples the spherical triangle that the triangle `v` (relative to the
-/// point) subtends, uniformly in solid angle, at `u` in [0, 1)^2; `None`
-/// when it subtends no solid angle (seen edge-on, or degenerate).
+/// point) subtends, uniformly in solid angle, at `u` in [0, 1)^2.
 pub fn spherical_triangle(v: [DVec3; 3], u: [f64; 2]) -> Option<DirectionSample> {
-    let [a, b, c] = v.map(|p| p.normalize_or_zero());
-    let solid_angle = triangle_solid_angle(a, b, c);
-    if !(solid_angle > 0.0) {
-        return None;
-    }
-    let n_ab = a.cross(b).normalize_or_zero();
-    let n_bc = b.cross(c).normalize_or_zero();
-    let n_ca = c.cross(a).normalize_or_zero();
-    if n_ab == DVec3::ZERO || n_bc == DVec3::ZERO || n_ca == DVec3::ZERO {
-        return None;
-    }
-    // The spherical angles at the vertices.
-    let alpha = angle_between(n_ab, -n_ca);
-    // Sample the sub-triangle area A' = u0 A, as an angle sum A' + pi.
-    let ap_pi = PI + u[0] * solid_angle;
-    let (cos_alpha, sin_alpha) = (alpha.cos(), alpha.sin());
-    let (sin_ap, cos_ap) = ap_pi.sin_cos();
-    let sin_phi = sin_ap * cos_alpha - cos_ap * sin_alpha;
-    let cos_phi = cos_ap * cos_alpha + sin_ap * sin_alpha;
-    let k1 = cos_phi + cos_alpha;
-    let k2 = sin_phi - sin_alpha * a.dot(b);
-    let cos_bp = ((k2 + (k2 * cos_phi - k1 * sin_phi) * cos_alpha)
-        / ((k2 * sin_phi + k1 * cos_phi) * sin_alpha))
-        .clamp(-1.0, 1.0);
-    let sin_bp = (1.0 - cos_bp * cos_bp).max(0.0).sqrt();
-    // c' on the arc from a to c, then the direction on the arc from b to c'.
-    let cp = a * cos_bp + orthogonal(c, a) * sin_bp;
-    let cos_theta = 1.0 - u[1] * (1.0 - cp.dot(b));
-    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
-    let dir = (b * cos_theta + orthogonal(cp, b) * sin_theta).normalize();
-    dir.is_finite()
-        .then_some(DirectionSample { dir, solid_angle })
+    let t = SphericalTriangle::new(v)?;
+    Some(DirectionSample {
+        dir: t.sample(u)?,
+        solid_angle: t.solid_angle,
+    })
 }
 
 /// Samples the cone of directions from the point toward a sphere of

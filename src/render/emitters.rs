@@ -31,12 +31,12 @@ use std::f64::consts::PI;
 
 use glam::{DVec3, Vec3, Vec3A};
 
-use super::scene::{AreaLight, EmitterNode, EmitterShape, RenderScene};
+use super::scene::{AreaEstimator, AreaLight, EmitterNode, EmitterShape, RenderScene};
 use super::shade::{SHADOW_END, ShadowQuery};
 use super::stats::RenderStats;
 use crate::geom::irradiance;
 use crate::geom::offset::offset_ray_origin;
-use crate::geom::sampling::{self, DirectionSample, hash};
+use crate::geom::sampling::{self, SphericalTriangle, hash};
 
 /// One worker's reusable buffers for area lights (nothing is allocated per
 /// hit once they have grown).
@@ -44,11 +44,24 @@ use crate::geom::sampling::{self, DirectionSample, hash};
 pub struct AreaScratch {
     /// Per area light: its bound at the hit.
     bounds: Vec<f64>,
-    /// The emitters that contribute: index, projected solid angle, and the
-    /// running sum of selection weights.
-    emitters: Vec<(u32, f64, f64)>,
+    /// The emitters that contribute.
+    emitters: Vec<Gathered>,
     /// Samples before their weights are normalised.
     samples: Vec<Pending>,
+}
+
+/// An emitter, or a flat patch of them, that lights the hit.
+#[derive(Clone, Copy, Debug)]
+struct Gathered {
+    /// An emitter, or with `patch` a node whose patch is seen whole.
+    index: u32,
+    patch: bool,
+    /// Its exact projected solid angle at the hit.
+    f: f64,
+    /// The running sum of selection weights, this one's included.
+    cumulative: f64,
+    /// Its spherical triangle, prepared the first time a sample lands on it.
+    prepared: Option<Option<SphericalTriangle>>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -130,15 +143,22 @@ fn exact(shape: &EmitterShape, x: DVec3, n: DVec3) -> f64 {
     }
 }
 
-/// A direction toward `shape` from `x` and the distance to it along it.
-fn sample(shape: &EmitterShape, x: DVec3, u: [f64; 2]) -> Option<(DirectionSample, f64)> {
-    match *shape {
+/// A direction toward emitter `g` from `x`, its solid angle, and the
+/// distance to the emitter along it.
+fn sample(
+    area: &super::scene::AreaLights,
+    g: &mut Gathered,
+    x: DVec3,
+    u: [f64; 2],
+) -> Option<(DVec3, f64, f64)> {
+    match area.emitters[g.index as usize].shape {
         EmitterShape::Triangle(v) => {
             let v = v.map(|p| p.as_dvec3() - x);
-            let s = sampling::spherical_triangle(v, u)?;
+            let t = (*g.prepared.get_or_insert_with(|| SphericalTriangle::new(v)))?;
+            let dir = t.sample(u)?;
             let front = (v[1] - v[0]).cross(v[2] - v[0]);
-            let t = v[0].dot(front) / s.dir.dot(front);
-            (t > 0.0 && t.is_finite()).then_some((s, t))
+            let dist = v[0].dot(front) / dir.dot(front);
+            (dist > 0.0 && dist.is_finite()).then_some((dir, t.solid_angle, dist))
         }
         EmitterShape::Sphere { center, radius } => {
             let c = center.as_dvec3() - x;
@@ -146,7 +166,7 @@ fn sample(shape: &EmitterShape, x: DVec3, u: [f64; 2]) -> Option<(DirectionSampl
             let s = sampling::cone(c, r, u)?;
             let b = s.dir.dot(c);
             let disc = (b * b - (c.length_squared() - r * r)).max(0.0);
-            Some((s, b - disc.sqrt()))
+            Some((s.dir, s.solid_angle, b - disc.sqrt()))
         }
     }
 }
@@ -173,6 +193,11 @@ pub fn area_light_queries(
     let light_cut = area.cutoff as f64 * total / area.lights.len() as f64;
     let seed = seed(hit);
     for (j, light) in area.lights.iter().enumerate() {
+        let seed = hash(seed ^ (j as u32).wrapping_add(1));
+        if area.estimator == AreaEstimator::AreaSampling {
+            area_sampling(scene, light, hit, seed, shadow);
+            continue;
+        }
         let b = scratch.bounds[j];
         if b <= 0.0 {
             stats.area_skipped_behind += 1;
@@ -187,15 +212,34 @@ pub fn area_light_queries(
             stats.area_skipped_behind += 1;
             continue;
         }
-        trace_samples(
-            scene,
-            hit,
-            irradiance,
-            hash(seed ^ (j as u32).wrapping_add(1)),
-            scratch,
-            shadow,
-        );
+        trace_samples(scene, light, hit, irradiance, seed, scratch, shadow);
     }
+}
+
+/// The projected solid angle of a flat patch at `x` when the point sees it
+/// whole (in front of every triangle, all of it above the horizon): the
+/// boundary's Lambert sum. `None` when it does not: the caller descends.
+fn whole_patch(
+    patch: &super::scene::FlatPatch,
+    node: &EmitterNode,
+    edges: &[[Vec3A; 2]],
+    x: DVec3,
+    n: DVec3,
+) -> Option<f64> {
+    let front = patch.normal.as_dvec3().dot(x) - patch.plane_max as f64;
+    if front <= patch.margin as f64 {
+        return None;
+    }
+    // The box corner lowest along n must be above the horizon.
+    let (lo, hi) = (node.min.as_dvec3() - x, node.max.as_dvec3() - x);
+    if n.dot(DVec3::select(n.cmpge(DVec3::ZERO), lo, hi)) <= 0.0 {
+        return None;
+    }
+    let mut sum = 0.0;
+    for [a, b] in &edges[patch.edges as usize..(patch.edges + patch.edge_count) as usize] {
+        sum += irradiance::edge(n, a.as_dvec3() - x, b.as_dvec3() - x);
+    }
+    Some((-0.5 * sum).max(0.0))
 }
 
 /// Walks `light`'s tree and lists the emitters that light `x`, with their
@@ -230,6 +274,23 @@ fn gather(
             stats.area_skipped_negligible += 1;
             continue;
         }
+        if let Some(patch) = &node.flat
+            && let Some(f) = whole_patch(patch, node, &area.edges, x, n)
+        {
+            if f > 0.0 {
+                let le = patch.radiance.as_dvec3();
+                irradiance += le * f;
+                selection += le.element_sum() * f;
+                scratch.emitters.push(Gathered {
+                    index,
+                    patch: true,
+                    f,
+                    cumulative: selection,
+                    prepared: None,
+                });
+            }
+            continue;
+        }
         if node.count == 0 {
             // The first child is the next node, the second `first`; the
             // first is walked first.
@@ -245,7 +306,13 @@ fn gather(
                 let le = e.radiance.as_dvec3();
                 irradiance += le * f;
                 selection += le.element_sum() * f;
-                scratch.emitters.push((i, f, selection));
+                scratch.emitters.push(Gathered {
+                    index: i,
+                    patch: false,
+                    f,
+                    cumulative: selection,
+                    prepared: None,
+                });
             }
         }
     }
@@ -257,6 +324,7 @@ fn gather(
 /// estimator.
 fn trace_samples(
     scene: &RenderScene,
+    light: &AreaLight,
     hit: &LitHit,
     irradiance: DVec3,
     seed: u32,
@@ -267,7 +335,7 @@ fn trace_samples(
     let x = hit.p.as_dvec3();
     let n = hit.ns.as_dvec3();
     let ng = hit.ng.as_dvec3();
-    let total = scratch.emitters.last().map_or(0.0, |e| e.2);
+    let total = scratch.emitters.last().map_or(0.0, |e| e.cumulative);
     let count = area.samples.max(1);
     scratch.samples.clear();
     let mut sum = 0.0;
@@ -277,30 +345,63 @@ fn trace_samples(
         let target = u0 * total;
         let k = scratch
             .emitters
-            .partition_point(|e| e.2 <= target)
+            .partition_point(|e| e.cumulative <= target)
             .min(scratch.emitters.len() - 1);
-        let (index, f, cumulative) = scratch.emitters[k];
-        let weight = area.emitters[index as usize]
-            .radiance
-            .as_dvec3()
-            .element_sum()
-            * f;
-        let u0 = ((target - (cumulative - weight)) / weight).clamp(0.0, 1.0 - f64::EPSILON);
-        let Some((s, t)) = sample(&area.emitters[index as usize].shape, x, [u0, u1]) else {
+        let previous = if k == 0 {
+            0.0
+        } else {
+            scratch.emitters[k - 1].cumulative
+        };
+        let g = &mut scratch.emitters[k];
+        let f = g.f;
+        let weight = g.cumulative - previous;
+        let mut u0 = ((target - previous) / weight).clamp(0.0, 1.0 - f64::EPSILON);
+        // In a patch: a triangle by area, u0 remapped again; p gains the
+        // factor A_t / A_patch.
+        let mut area_share = 1.0;
+        let mut entry = *g;
+        if g.patch {
+            let node = &area.nodes[g.index as usize];
+            let (start, end) = (node.start as usize, (node.start + node.size) as usize);
+            // `area_sums` run over the light's emitters from `light.first`.
+            let base = if start == light.first as usize {
+                0.0
+            } else {
+                area.area_sums[start - 1]
+            };
+            let sums = &area.area_sums[start..end];
+            let patch_area = sums[sums.len() - 1] - base;
+            let target = base + (u0 as f32) * patch_area;
+            let t = sums.partition_point(|&a| a <= target).min(sums.len() - 1);
+            let below = if t == 0 { base } else { sums[t - 1] };
+            let a_t = sums[t] - below;
+            u0 = (((target - below) / a_t) as f64).clamp(0.0, 1.0 - f64::EPSILON);
+            area_share = (a_t / patch_area) as f64;
+            entry = Gathered {
+                index: (start + t) as u32,
+                patch: false,
+                f,
+                cumulative: g.cumulative,
+                prepared: None,
+            };
+        }
+        let sampled = sample(area, if g.patch { &mut entry } else { g }, x, [u0, u1]);
+        let Some((dir, solid_angle, t)) = sampled else {
             continue;
         };
-        let cos = n.dot(s.dir);
+        let cos = n.dot(dir);
         if cos <= 0.0 {
             continue;
         }
-        // f / p, f = sum(Le) cos and p = (weight / total) / solid_angle.
-        let ratio = cos * s.solid_angle * total / f;
+        // f / p, f = sum(Le) cos and p = (weight / total) (A_t / A_patch) /
+        // solid_angle.
+        let ratio = cos * solid_angle * total / (f * area_share);
         sum += ratio;
         scratch.samples.push(Pending {
-            dir: s.dir.as_vec3a(),
+            dir: dir.as_vec3a(),
             t_max: (t * SHADOW_END as f64) as f32,
             ratio,
-            above: ng.dot(s.dir) > 0.0,
+            above: ng.dot(dir) > 0.0,
         });
     }
     if sum <= 0.0 {
@@ -326,6 +427,70 @@ fn trace_samples(
             dir: p.dir,
             t_max: p.t_max,
             contribution,
+            area: true,
+        });
+    }
+}
+
+/// The baseline estimator: `light_samples` points uniform over the light's
+/// area (a sphere's whole surface), each adding `Le cos cos' A / (r^2 n)`
+/// if unoccluded; no exact term.
+fn area_sampling(
+    scene: &RenderScene,
+    light: &AreaLight,
+    hit: &LitHit,
+    seed: u32,
+    shadow: &mut impl FnMut(ShadowQuery),
+) {
+    let area = &scene.area_lights;
+    let first = light.first as usize;
+    let sums = &area.area_sums[first..first + light.size as usize];
+    let total = *sums.last().expect("a light has an emitter");
+    let count = area.samples.max(1);
+    let x = hit.p.as_dvec3();
+    for i in 0..count {
+        let [u0, u1] = sampling::stratified(i, count, seed);
+        let target = (u0 as f32) * total;
+        let k = sums.partition_point(|&s| s <= target).min(sums.len() - 1);
+        let e = &area.emitters[first + k];
+        let below = if k == 0 { 0.0 } else { sums[k - 1] };
+        let a = ((target - below) / (sums[k] - below)).clamp(0.0, 1.0) as f64;
+        let (q, normal) = match e.shape {
+            EmitterShape::Triangle([p0, p1, p2]) => {
+                // Uniform on the triangle: the square-root warp.
+                let s = a.sqrt();
+                let (b1, b2) = (1.0 - s, u1 * s);
+                let [p0, p1, p2] = [p0, p1, p2].map(|p| p.as_dvec3());
+                let q = p0 * b1 + p1 * (1.0 - b1 - b2) + p2 * b2;
+                (q, (p1 - p0).cross(p2 - p0).normalize())
+            }
+            EmitterShape::Sphere { center, radius } => {
+                let z = 1.0 - 2.0 * a;
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                let phi = 2.0 * PI * u1;
+                let n = DVec3::new(r * phi.cos(), z, r * phi.sin());
+                (center.as_dvec3() + n * radius as f64, n)
+            }
+        };
+        let v = q - x;
+        let r2 = v.length_squared();
+        let w = v / r2.sqrt();
+        let (cos, cos_l) = (hit.ns.as_dvec3().dot(w), -normal.dot(w));
+        if cos <= 0.0 || cos_l <= 0.0 || hit.ng.as_dvec3().dot(w) <= 0.0 {
+            continue;
+        }
+        let dir = w.as_vec3a();
+        let e_i = e.radiance * (cos * cos_l * total as f64 / (r2 * count as f64)) as f32;
+        let mut response = hit.diffuse;
+        if hit.specular > 0.0 {
+            let h = (dir - hit.d).normalize();
+            response += hit.specular * hit.ns.dot(h).max(0.0).powf(hit.shininess);
+        }
+        shadow(ShadowQuery {
+            origin: offset_ray_origin(hit.p, hit.p_err, hit.ng, dir),
+            dir,
+            t_max: (r2.sqrt() * SHADOW_END as f64) as f32,
+            contribution: response * e_i * hit.coverage,
             area: true,
         });
     }

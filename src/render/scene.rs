@@ -120,6 +120,14 @@ pub struct Emitter {
 }
 
 impl Emitter {
+    /// Surface area.
+    pub fn area(&self) -> f32 {
+        match self.shape {
+            EmitterShape::Triangle([a, b, c]) => 0.5 * (b - a).cross(c - a).length(),
+            EmitterShape::Sphere { radius, .. } => 4.0 * std::f32::consts::PI * radius * radius,
+        }
+    }
+
     fn bounds(&self) -> (Vec3A, Vec3A) {
         match self.shape {
             EmitterShape::Triangle([a, b, c]) => (a.min(b).min(c), a.max(b).max(c)),
@@ -137,10 +145,36 @@ pub struct EmitterNode {
     pub max: Vec3A,
     pub first: u32,
     pub count: u32,
-    /// How many emitters lie below this node.
+    /// How many emitters lie below this node, from `start` on.
     pub size: u32,
+    pub start: u32,
     /// The largest channel of any emitter's radiance below it.
     pub radiance_max: f32,
+    /// Set when the node is one flat emitting patch.
+    pub flat: Option<FlatPatch>,
+}
+
+/// A node whose emitters are triangles facing one way with one radiance:
+/// seen wholly from its front and above a point's horizon, its projected
+/// solid angle is Lambert's sum over its boundary alone (the shared inner
+/// edges cancel), so a 10,000-triangle panel costs what its outline does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlatPatch {
+    /// The common unit normal of its emitting side.
+    pub normal: Vec3A,
+    /// The largest `normal . p` over its vertices; a point is in front of
+    /// every triangle when `normal . x` exceeds it by `margin`.
+    pub plane_max: f32,
+    /// How far in front a point must be for the shared normal to hold for
+    /// every triangle (their normals differ by rounding).
+    pub margin: f32,
+    pub radiance: Vec3,
+    /// Total area.
+    pub area: f32,
+    /// Its boundary, collinear edges merged, wound as its triangles are:
+    /// `AreaLights::edges[edges..edges + edge_count]`.
+    pub edges: u32,
+    pub edge_count: u32,
 }
 
 /// One emissive object: its emitters and their tree.
@@ -148,8 +182,24 @@ pub struct EmitterNode {
 pub struct AreaLight {
     /// Root in `AreaLights::nodes`.
     pub root: u32,
+    /// Its emitters are `AreaLights::emitters[first..first + size]`.
+    pub first: u32,
     /// How many emitters it has.
     pub size: u32,
+}
+
+/// How area lights are estimated at a hit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AreaEstimator {
+    /// The exact unoccluded irradiance times a ratio estimate of visibility
+    /// (`render::emitters`): what `render` uses.
+    #[default]
+    Exact,
+    /// Plain area sampling with the same shadow rays: points uniform over
+    /// the light's area, each unoccluded one adding
+    /// `Le cos cos' A / (r^2 n)`. A baseline to measure `Exact` against
+    /// (benches/area_lights.rs); no scene or flag selects it.
+    AreaSampling,
 }
 
 /// Every area light of a frame, flat.
@@ -163,10 +213,81 @@ pub struct AreaLights {
     /// The share of the bound at a hit below which a light, or a part of
     /// one, is skipped (`min_weight`): see `render::emitters`.
     pub cutoff: f32,
+    pub estimator: AreaEstimator,
+    /// Per emitter, in `emitters`' order: the running sum of its light's
+    /// emitter areas (sampling by area within a light or a flat patch).
+    pub area_sums: Vec<f32>,
+    /// Boundary edges of flat patches.
+    pub edges: Vec<[Vec3A; 2]>,
 }
 
 /// Emitters per leaf of an area light's tree.
 const LEAF_SIZE: usize = 4;
+
+/// How far apart (1 - cos) two triangles' normals may be and still count as
+/// one flat patch: rounding of transformed f32 vertices, not modelling.
+const FLAT_COS_TOLERANCE: f64 = 1e-9;
+
+/// The fewest triangles a node needs for its flat patch to be stored (and
+/// evaluated by its outline): smaller ones go triangle by triangle.
+const MIN_PATCH: usize = 32;
+
+/// A vertex by its exact bits: the same point in two triangles.
+type VertexKey = [u32; 3];
+
+/// A flat patch while the tree is built: its unmerged boundary.
+struct Patch {
+    normal: DVec3,
+    radiance: Vec3,
+    plane_max: f64,
+    area: f64,
+    /// Directed edges, wound as the triangles are; shared inner edges gone.
+    boundary: Vec<[Vec3A; 2]>,
+}
+
+impl Patch {
+    /// The union of two patches, if they are one patch: the same radiance,
+    /// normals that agree, and no edge shared by more than two triangles.
+    fn join(self, other: Patch) -> Option<Patch> {
+        use std::collections::BTreeMap;
+        if self.radiance != other.radiance
+            || self.normal.dot(other.normal) < 1.0 - FLAT_COS_TOLERANCE
+        {
+            return None;
+        }
+        let key = |p: Vec3A| p.to_array().map(f32::to_bits);
+        // Undirected edge -> net count along its lower-to-higher direction;
+        // ordered, so the boundary (and sums over it) is the same in every
+        // run.
+        let mut net: BTreeMap<(VertexKey, VertexKey), (i32, [Vec3A; 2])> = BTreeMap::new();
+        for [a, b] in self.boundary.into_iter().chain(other.boundary) {
+            let (ka, kb) = (key(a), key(b));
+            let (k, sign, ends) = if ka < kb {
+                ((ka, kb), 1, [a, b])
+            } else {
+                ((kb, ka), -1, [b, a])
+            };
+            net.entry(k).or_insert((0, ends)).0 += sign;
+        }
+        let mut boundary = Vec::new();
+        for (count, [lo, hi]) in net.into_values() {
+            match count {
+                0 => {}
+                1 => boundary.push([lo, hi]),
+                -1 => boundary.push([hi, lo]),
+                // Two edges the same way: folded or non-manifold.
+                _ => return None,
+            }
+        }
+        Some(Patch {
+            normal: self.normal,
+            radiance: self.radiance,
+            plane_max: self.plane_max.max(other.plane_max),
+            area: self.area + other.area,
+            boundary,
+        })
+    }
+}
 
 impl AreaLights {
     /// Adds one emissive object; `emitters` is reordered into its tree.
@@ -178,13 +299,120 @@ impl AreaLights {
         let root = self.nodes.len() as u32;
         let size = emitters.len() as u32;
         self.build(&mut emitters, base);
+        let mut sum = 0.0;
+        for e in &emitters {
+            sum += e.area();
+            self.area_sums.push(sum);
+        }
         self.emitters.extend(emitters);
-        self.lights.push(AreaLight { root, size });
+        self.lights.push(AreaLight {
+            root,
+            first: base as u32,
+            size,
+        });
+    }
+
+    /// The flat patch of a leaf's `items`, if they are one: triangles of
+    /// one radiance whose normals agree, with a manifold boundary.
+    fn leaf_patch(items: &[Emitter]) -> Option<Patch> {
+        let first = items.first()?;
+        let mut patch: Option<Patch> = None;
+        for e in items {
+            let EmitterShape::Triangle(t) = e.shape else {
+                return None;
+            };
+            let [a, b, c] = t.map(|p| p.as_dvec3());
+            let normal = (b - a).cross(c - a).normalize_or_zero();
+            if normal == DVec3::ZERO || e.radiance != first.radiance {
+                return None;
+            }
+            let one = Patch {
+                normal,
+                radiance: e.radiance,
+                plane_max: [a, b, c]
+                    .map(|p| normal.dot(p))
+                    .into_iter()
+                    .fold(f64::MIN, f64::max),
+                area: e.area() as f64,
+                boundary: vec![[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]],
+            };
+            patch = Some(match patch {
+                None => one,
+                Some(p) => p.join(one)?,
+            });
+        }
+        patch
+    }
+
+    /// Stores `patch` (the flat patch of a node with bounds `min`, `max`)
+    /// with its collinear boundary edges merged.
+    fn store_patch(&mut self, patch: &Patch, min: Vec3A, max: Vec3A) -> Option<FlatPatch> {
+        use std::collections::HashMap;
+        let boundary = &patch.boundary;
+        let key = |p: Vec3A| p.to_array().map(f32::to_bits);
+        let mut out_of: HashMap<[u32; 3], Vec<usize>> = HashMap::new();
+        let mut into: HashMap<[u32; 3], usize> = HashMap::new();
+        for (i, [a, b]) in boundary.iter().enumerate() {
+            out_of.entry(key(*a)).or_default().push(i);
+            *into.entry(key(*b)).or_default() += 1;
+        }
+        let straight = |e: &[Vec3A; 2], f: &[Vec3A; 2]| {
+            let (u, v) = ((e[1] - e[0]).as_dvec3(), (f[1] - f[0]).as_dvec3());
+            u.dot(v) > 0.0 && u.cross(v).length() <= 1e-7 * u.length() * v.length()
+        };
+        // The edge that continues `e` straight on, where its end is a plain
+        // point of the outline (one edge in, one out).
+        let next = |e: &[Vec3A; 2]| -> Option<usize> {
+            let k = key(e[1]);
+            match (out_of.get(&k).map(Vec::as_slice), into.get(&k)) {
+                (Some(&[f]), Some(1)) if straight(e, &boundary[f]) => Some(f),
+                _ => None,
+            }
+        };
+        let mut continued = vec![false; boundary.len()];
+        for e in boundary {
+            if let Some(f) = next(e) {
+                continued[f] = true;
+            }
+        }
+        let mut merged = Vec::new();
+        for (i, e) in boundary.iter().enumerate() {
+            if continued[i] {
+                continue;
+            }
+            let mut end = *e;
+            let mut steps = 0;
+            while let Some(f) = next(&end) {
+                end = boundary[f];
+                steps += 1;
+                if steps > boundary.len() {
+                    return None;
+                }
+            }
+            merged.push([e[0], end[1]]);
+        }
+        if merged.is_empty() {
+            return None;
+        }
+        let edges = self.edges.len() as u32;
+        self.edges.extend(merged);
+        let extent = (max - min).length();
+        Some(FlatPatch {
+            normal: patch.normal.as_vec3a(),
+            plane_max: patch.plane_max as f32,
+            margin: 1e-4 * extent + 4.0 * f32::EPSILON * max.abs().max(min.abs()).max_element(),
+            radiance: patch.radiance,
+            area: patch.area as f32,
+            edges,
+            edge_count: self.edges.len() as u32 - edges,
+        })
     }
 
     /// Builds the subtree over `items` (to be stored from `base` on) by
-    /// median splits on the widest centroid axis.
-    fn build(&mut self, items: &mut [Emitter], base: usize) {
+    /// median splits on the widest centroid axis; returns the subtree's
+    /// flat patch, if it is one (found bottom up, so each level costs its
+    /// boundaries, not its triangles).
+    fn build(&mut self, items: &mut [Emitter], base: usize) -> Option<Patch> {
         let (mut min, mut max) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
         let (mut cmin, mut cmax) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
         let mut radiance_max = 0.0f32;
@@ -204,10 +432,14 @@ impl AreaLights {
             first: base as u32,
             count: items.len() as u32,
             size: items.len() as u32,
+            start: base as u32,
             radiance_max,
+            // A leaf is cheaper triangle by triangle (its samples share
+            // each triangle's set-up): only inner nodes get a patch.
+            flat: None,
         });
         if items.len() <= LEAF_SIZE {
-            return;
+            return Self::leaf_patch(items);
         }
         let extent = cmax - cmin;
         let axis = if extent.x >= extent.y && extent.x >= extent.z {
@@ -224,11 +456,21 @@ impl AreaLights {
         };
         items.select_nth_unstable_by(mid, |a, b| key(a).total_cmp(&key(b)));
         let (left, right) = items.split_at_mut(mid);
-        self.build(left, base);
+        let left = self.build(left, base);
         let right_index = self.nodes.len() as u32;
-        self.build(right, base + mid);
+        let right = self.build(right, base + mid);
+        let patch = match (left, right) {
+            (Some(l), Some(r)) => l.join(r),
+            _ => None,
+        };
+        let flat = patch
+            .as_ref()
+            .filter(|_| items.len() >= MIN_PATCH)
+            .and_then(|p| self.store_patch(p, min, max));
         let node = &mut self.nodes[index];
         node.first = right_index;
         node.count = 0;
+        node.flat = flat;
+        patch
     }
 }
