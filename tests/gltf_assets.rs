@@ -628,3 +628,50 @@ fn lamp_and_cameras_assets_are_not_blown_out() {
         );
     }
 }
+
+#[test]
+fn emissive_models_are_lit_by_their_emitters() {
+    // The shared Cornell box and EmissiveStrengthTest have no punctual
+    // lights: on their own they get no key light and no ambient, and the
+    // light their walls and floors show comes from their emitters.
+    let Some(dir) = assets() else { return };
+    for file in [
+        "CornellBox-Vinc3r/glTF/cornellBox-2.80-Eevee-gltf.gltf",
+        "EmissiveStrengthTest/glTF-Binary/EmissiveStrengthTest.glb",
+    ] {
+        let mut scene = load_scene(&dir.join(file)).unwrap_or_else(|e| panic!("{e}"));
+        scene.settings.width = 80;
+        scene.settings.height = 60;
+        assert_eq!(scene.ambient_light, Vec3::ZERO, "{file}");
+        let systems = wavetrace::systems::run_frame_systems(&mut scene);
+        assert!(
+            systems.plan.lights.is_empty() && systems.plan.area_wave,
+            "{file}"
+        );
+        let mut rs = systems.render;
+        let settings = scene.settings;
+        let (lit, stats) = wavetrace::render::render_frame(&rs, &settings, &|_| {});
+        assert!(
+            stats.area_shadow_rays - stats.area_shadow_occluded > 1000,
+            "{file}: {stats}"
+        );
+        // Without the area lights only the emitters themselves (and the
+        // background, grey 0.3) would show. (The Cornell box is dim in
+        // absolute terms: its lamp is small; auto exposure brightens it.)
+        rs.area_lights.lights.clear();
+        let (dark, _) = wavetrace::render::render_frame(&rs, &settings, &|_| {});
+        let above_background = |f: &wavetrace::Film| {
+            f.pixels
+                .iter()
+                .filter(|p| {
+                    p.max_element() > 1e-4 && (**p - Vec3::splat(0.3)).abs().max_element() > 1e-3
+                })
+                .count()
+        };
+        let (n_lit, n_dark) = (above_background(&lit), above_background(&dark));
+        assert!(
+            n_lit > 3 * n_dark + 100,
+            "{file}: {n_lit} lit pixels against {n_dark}"
+        );
+    }
+}
