@@ -29,8 +29,29 @@ pub enum Command {
     Compare(CompareArgs),
     /// Render a scene over a grid of quality knobs and plot time against error.
     Sweep(SweepArgs),
+    /// Ray throughput on a raw mesh and ray set (../shared/peers/perf layout).
+    BenchRays(BenchRaysArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions { shell: clap_complete::Shell },
+}
+
+#[derive(clap::Args)]
+pub struct BenchRaysArgs {
+    /// The mesh: PREFIX_verts.f32 (float32 x y z) and PREFIX_tris.u32 (uint32 i j k).
+    #[arg(long)]
+    pub mesh: PathBuf,
+    /// The rays: float32 rows `ox oy oz dx dy dz tmax 0`.
+    #[arg(long)]
+    pub rays: PathBuf,
+    /// closest (the nearest hit) or any (occlusion before tmax).
+    #[arg(long, value_enum)]
+    pub query: wavetrace::bench_rays::Query,
+    /// Worker threads (default: all cores).
+    #[arg(long, allow_negative_numbers = true, value_parser = parse_count)]
+    pub threads: Option<u32>,
+    /// Passes over the rays; the fastest is reported.
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = parse_count)]
+    pub passes: u32,
 }
 
 /// What `render` and `animate` share: the quality, size and exposure

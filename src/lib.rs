@@ -60,6 +60,7 @@
 // values: the negation is deliberate, not a style slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod bench_rays;
 pub mod budget;
 pub mod color;
 pub mod error;

@@ -17,7 +17,7 @@ use wavetrace::image_io::{OutputFormat, check_output, prepare_folder, read_image
 use wavetrace::sequence::{ImageFiles, SequenceProgress, frame_path};
 use wavetrace::settings::{Look, Overrides};
 
-use args::{AnimateArgs, Cli, Command, CompareArgs, RenderArgs, SweepArgs};
+use args::{AnimateArgs, BenchRaysArgs, Cli, Command, CompareArgs, RenderArgs, SweepArgs};
 use wavetrace::{
     Error, RenderSettings, Scene, load_scene, load_scene_with_animation, render_scene,
     render_scene_reference, sequence, sweep, tile_count,
@@ -42,6 +42,7 @@ fn main() -> ExitCode {
         Command::Animate(args) => animate(args).map_err(Failure::from),
         Command::Compare(args) => compare_images(args),
         Command::Sweep(args) => run_sweep(args).map_err(Failure::from),
+        Command::BenchRays(args) => bench_rays(args).map_err(Failure::from),
         Command::Completions { shell } => {
             use clap::CommandFactory;
             let mut script = Vec::new();
@@ -305,6 +306,28 @@ fn compare_images(args: CompareArgs) -> Result<(), Failure> {
         eprintln!("rmse {:.6e} exceeds --max-rmse {max:e}", m.rmse);
         return Err(Failure::Verdict);
     }
+    Ok(())
+}
+
+fn bench_rays(args: BenchRaysArgs) -> Result<(), Error> {
+    let mut scene = wavetrace::bench_rays::mesh_scene(&args.mesh)?;
+    let rays = wavetrace::bench_rays::read_rays(&args.rays)?;
+    let pool = thread_pool(args.threads)?;
+    let threads = pool.current_num_threads();
+    let r = pool.install(|| wavetrace::bench_rays::run(&mut scene, &rays, args.query, args.passes));
+    let query = match args.query {
+        wavetrace::bench_rays::Query::Closest => "closest",
+        wavetrace::bench_rays::Query::Any => "any",
+    };
+    stdout(&format!(
+        "mesh {}: {} triangles; BVH build {:.1} ms ({threads} threads, medium)\n{query}: {} rays, {} hits, {:.2} Mrays/s\n",
+        args.mesh.display(),
+        r.triangles,
+        r.build.as_secs_f64() * 1e3,
+        r.rays,
+        r.hits,
+        r.mrays_per_second()
+    ));
     Ok(())
 }
 
