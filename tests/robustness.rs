@@ -16,11 +16,58 @@ use wavetrace::render::scene::RenderScene;
 use wavetrace::render::shade::shade;
 use wavetrace::render::stats::RenderStats;
 use wavetrace::render::surface::surface;
-use wavetrace::render::trace::{intersect, occluded};
+use wavetrace::render::trace::{Hit, intersect_scalar, occluded_scalar};
 use wavetrace::scene::components::{MeshGeometry, Shape, Transform};
 
 const SCALES: [f64; 6] = [1e-4, 1e-2, 1.0, 1e2, 1e4, 1e6];
 const FAR: DVec3 = DVec3::new(148376.0, 1234.0, -223423.0);
+
+/// `trace::intersect` (the AVX2 + FMA build where the CPU has it), checked
+/// on every ray of the suite against the baseline build: the same hit, bit
+/// for bit.
+fn intersect(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
+    let h = wavetrace::render::trace::intersect(rs, o, d, t_max);
+    let s = intersect_scalar(rs, o, d, t_max);
+    let bits = |h: &Hit| {
+        (
+            h.t.to_bits(),
+            h.instance,
+            h.prim,
+            h.u.to_bits(),
+            h.v.to_bits(),
+        )
+    };
+    assert_eq!(
+        bits(&h),
+        bits(&s),
+        "SIMD and scalar builds disagree on {o} + t {d}"
+    );
+    h
+}
+
+/// `trace::occluded`, checked like [`intersect`].
+fn occluded(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+    let h = wavetrace::render::trace::occluded(rs, o, d, t_max);
+    assert_eq!(
+        h,
+        occluded_scalar(rs, o, d, t_max),
+        "SIMD and scalar builds disagree on {o} + t {d}"
+    );
+    h
+}
+
+#[test]
+fn the_simd_build_runs_where_the_cpu_allows() {
+    // On x86-64 with AVX2 and FMA the dispatch takes the SIMD build (so the
+    // comparisons above compare two builds, not one with itself).
+    #[cfg(target_arch = "x86_64")]
+    assert_eq!(
+        wavetrace::render::trace::simd_enabled(),
+        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+    );
+}
 
 fn f32v(v: DVec3) -> Vec3A {
     Vec3A::new(v.x as f32, v.y as f32, v.z as f32)

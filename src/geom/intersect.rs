@@ -16,7 +16,7 @@ use super::float::{difference_of_products, gamma};
 /// al., Ray Tracing Gems ch. 7): the discriminant comes from the squared
 /// distance between the centre and the ray's closest point, so rays that
 /// start far from a small sphere keep their precision.
-#[inline]
+#[inline(always)]
 pub fn sphere(o: Vec3A, d: Vec3A, radius: f32, t_max: f32) -> Option<f32> {
     let o = DVec3::new(o.x as f64, o.y as f64, o.z as f64);
     let d = DVec3::new(d.x as f64, d.y as f64, d.z as f64);
@@ -49,7 +49,7 @@ pub fn sphere(o: Vec3A, d: Vec3A, radius: f32, t_max: f32) -> Option<f32> {
 }
 
 /// Rectangle `|x| <= hx, |z| <= hz` in the local plane `y = 0`.
-#[inline]
+#[inline(always)]
 pub fn quad(o: Vec3A, d: Vec3A, hx: f32, hz: f32, t_max: f32) -> Option<f32> {
     let t = plane(o, d, t_max)?;
     let p = o + t * d;
@@ -57,7 +57,7 @@ pub fn quad(o: Vec3A, d: Vec3A, hx: f32, hz: f32, t_max: f32) -> Option<f32> {
 }
 
 /// The infinite local plane `y = 0`.
-#[inline]
+#[inline(always)]
 pub fn plane(o: Vec3A, d: Vec3A, t_max: f32) -> Option<f32> {
     // The sign of t is exact: a spawned origin is strictly off the plane.
     let t = -o.y / d.y;
@@ -82,7 +82,7 @@ pub struct TriangleHit {
 /// a ray through that edge. An edge value of exactly zero is recomputed in
 /// f64. Degenerate triangles (zero area, NaN vertices) never report a hit,
 /// and `t` is accepted only once it exceeds its own error bound.
-#[inline]
+#[inline(always)]
 pub fn triangle(
     o: Vec3A,
     d: Vec3A,

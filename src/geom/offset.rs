@@ -12,7 +12,7 @@ use super::float::gamma;
 
 /// Transforms `p` (with absolute error `p_err`) by `m`, returning the point
 /// and a conservative bound on its new absolute error.
-#[inline]
+#[inline(always)]
 pub fn transform_point_with_error(m: &Affine3A, p: Vec3A, p_err: Vec3A) -> (Vec3A, Vec3A) {
     let q = m.transform_point3a(p);
     let ax = m.matrix3.x_axis.abs();
@@ -29,7 +29,7 @@ pub fn transform_point_with_error(m: &Affine3A, p: Vec3A, p_err: Vec3A) -> (Vec3
 /// frame is still off it in the other (pbrt-v4's `Transform::operator()(Ray)`).
 /// Returns the new origin, direction and the parameter shift `dt`: a hit at
 /// `t` on the transformed ray is at `t + dt` on the original one.
-#[inline]
+#[inline(always)]
 pub fn transform_ray(m: &Affine3A, o: Vec3A, d: Vec3A) -> (Vec3A, Vec3A, f32) {
     let (o2, o_err) = transform_point_with_error(m, o, Vec3A::ZERO);
     let d2 = m.transform_vector3a(d);
@@ -45,7 +45,7 @@ pub fn transform_ray(m: &Affine3A, o: Vec3A, d: Vec3A) -> (Vec3A, Vec3A, f32) {
 /// The origin for a ray leaving hit point `p` (error `p_err`, geometric
 /// normal `n`) in direction `w`: offset to the side of the surface that `w`
 /// points into, and rounded away from the surface.
-#[inline]
+#[inline(always)]
 pub fn offset_ray_origin(p: Vec3A, p_err: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A {
     let dist = n.abs().dot(p_err);
     let mut offset = dist * n;

@@ -278,7 +278,7 @@ fn blas_any_by(
 
 /// Intersects one instance; returns (t, prim, u, v) in render space if it
 /// is hit before `t_max`.
-#[inline]
+#[inline(always)]
 fn intersect_instance(
     scene: &RenderScene,
     inst: &Instance,
@@ -312,7 +312,7 @@ fn intersect_instance(
         .filter(|h| h.0 < t_max)
 }
 
-#[inline]
+#[inline(always)]
 fn occludes_instance(scene: &RenderScene, inst: &Instance, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     match inst.shape {
         InstanceShape::Mesh(m) => {
@@ -330,8 +330,63 @@ fn occludes_instance(scene: &RenderScene, inst: &Instance, o: Vec3A, d: Vec3A, t
     }
 }
 
+/// Whether this CPU runs the AVX2 + FMA build of the kernels (detected
+/// once; `WAVETRACE_SIMD=scalar` forces the baseline build, for
+/// comparisons).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn simd_enabled() -> bool {
+    use std::sync::OnceLock;
+    static ENABLED: OnceLock<bool> = OnceLock::new();
+    *ENABLED.get_or_init(|| {
+        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+    })
+}
+
+/// Whether this CPU runs a SIMD build of the kernels: never off x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline]
+pub fn simd_enabled() -> bool {
+    false
+}
+
 /// The closest hit along `o + t d`, `0 < t < t_max`.
+///
+/// Runs the kernels compiled for AVX2 and FMA where the CPU has them (one
+/// binary: chosen at run time), else the baseline build. Both compute the
+/// same correctly rounded operations (`mul_add` is one fused rounding in
+/// both, an instruction in one and a libm call in the other; nothing is
+/// contracted), so they give the same hit, bit for bit; `tests/robustness.rs`
+/// checks it on the stress suite.
+#[inline]
 pub fn intersect(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
+    #[cfg(target_arch = "x86_64")]
+    if simd_enabled() {
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        return unsafe { intersect_avx2(scene, o, d, t_max) };
+    }
+    intersect_scalar(scene, o, d, t_max)
+}
+
+/// [`intersect`] built for AVX2 and FMA.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn intersect_avx2(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
+    intersect_impl(scene, o, d, t_max)
+}
+
+/// [`intersect`] in the baseline build, whatever the CPU.
+pub fn intersect_scalar(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
+    intersect_impl(scene, o, d, t_max)
+}
+
+#[inline(always)]
+fn intersect_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     let mut hit = Hit::MISS;
     if !valid_ray(o, d) {
         return hit;
@@ -365,8 +420,35 @@ pub fn intersect(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     hit
 }
 
-/// Whether anything blocks `o + t d` for `0 < t < t_max` (an any-hit query).
+/// Whether anything blocks `o + t d` for `0 < t < t_max` (an any-hit
+/// query), dispatched like [`intersect`].
+#[inline]
 pub fn occluded(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if simd_enabled() {
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        return unsafe { occluded_avx2(scene, o, d, t_max) };
+    }
+    occluded_scalar(scene, o, d, t_max)
+}
+
+/// [`occluded`] built for AVX2 and FMA.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn occluded_avx2(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+    occluded_impl(scene, o, d, t_max)
+}
+
+/// [`occluded`] in the baseline build, whatever the CPU.
+pub fn occluded_scalar(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+    occluded_impl(scene, o, d, t_max)
+}
+
+#[inline(always)]
+fn occluded_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     if !valid_ray(o, d) {
         // A ray that cannot be traced delivers no light.
         return true;
