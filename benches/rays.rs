@@ -1,0 +1,55 @@
+//! Ray throughput on the shared benchmark data of `../shared/peers/perf`
+//! (built by its `setup.sh` into `$WAVETRACE_PERF`, default
+//! `~/.cache/wavetrace-perf`): the 940,544-triangle bunny and an evenly
+//! strided eighth of each ray set (every 8th ray: the primary set's
+//! image rows all take part), traced as `wavetrace bench-rays` traces them.
+//! Without the data it measures nothing and says so.
+//!
+//! cargo bench --bench rays
+
+use std::path::PathBuf;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use wavetrace::bench_rays::{Query, mesh_scene, read_rays, trace_all};
+use wavetrace::render::rays::RayBatch;
+use wavetrace::systems::run_frame_systems;
+
+fn data() -> Option<PathBuf> {
+    let root = std::env::var_os("WAVETRACE_PERF")
+        .map(PathBuf::from)
+        .or_else(|| {
+            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/wavetrace-perf"))
+        })?;
+    root.join("mesh/bunny_l4_verts.f32")
+        .is_file()
+        .then_some(root)
+}
+
+fn rays(c: &mut Criterion) {
+    let Some(root) = data() else {
+        eprintln!("notice: no ray benchmark data (run ../shared/peers/perf/setup.sh); skipping");
+        return;
+    };
+    let mut scene = mesh_scene(&root.join("mesh/bunny_l4")).expect("the shared mesh");
+    let rs = run_frame_systems(&mut scene).render;
+    let mut group = c.benchmark_group("bunny_940k");
+    group.sample_size(10);
+    for (set, query, name) in [
+        ("primary", Query::Closest, "primary_closest"),
+        ("incoherent", Query::Closest, "incoherent_closest"),
+        ("incoherent", Query::Any, "incoherent_any"),
+        ("shadow", Query::Any, "shadow_any"),
+    ] {
+        let all = read_rays(&root.join(format!("rays/bunny_l4_{set}.f32"))).expect("a ray set");
+        let mut batch = RayBatch::with_capacity(all.len() / 8 + 1);
+        for i in (0..all.len()).step_by(8) {
+            batch.push(all.origin(i), all.direction(i), all.t_max[i]);
+        }
+        group.throughput(Throughput::Elements(batch.len() as u64));
+        group.bench_function(name, |b| b.iter(|| trace_all(&rs, &batch, query)));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, rays);
+criterion_main!(benches);
