@@ -365,3 +365,34 @@ fn normalized_integer_morph_weights_are_accepted() {
         scene.warnings
     );
 }
+
+#[test]
+fn a_mesh_of_duplicated_triangles_builds_its_bvh_in_time() {
+    // 16,384 copies of one triangle in one mesh: the BLAS build had the same
+    // quadratic tie-breaking as coincident instances.
+    let dir = scratch("duplicated-triangles");
+    let n = 16384;
+    let positions = "(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)";
+    let indices = vec!["0, 1, 2"; n].join(", ");
+    let scene = dir.join("tris.ron");
+    std::fs::write(
+        &scene,
+        format!(
+            r#"Scene(camera: (position: (0.2, 0.2, -5.0), look_at: (0.2, 0.2, 0.0)),
+    lights: [Directional(direction: (0.0, 0.0, 1.0), irradiance: (1.0, 1.0, 1.0))],
+    objects: [(shape: Mesh(positions: [{positions}], indices: [{indices}]))])"#
+        ),
+    )
+    .unwrap();
+    let start = std::time::Instant::now();
+    let (code, err) = render(&scene, &dir.join("tris.png"));
+    assert_eq!(code, Some(0), "{err}");
+    assert!(start.elapsed().as_secs_f64() < 4.0, "{:?}", start.elapsed());
+    // And the triangle is where it is: the centre pixel sees it lit.
+    let img = image::open(dir.join("tris.png")).unwrap().to_rgb8();
+    let (w, h) = img.dimensions();
+    assert!(
+        img.get_pixel(w / 2, h / 2)[0] > 0,
+        "the triangle is not seen"
+    );
+}

@@ -66,7 +66,13 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
             v2: mesh.positions[c as usize].into(),
         })
         .collect();
-    let bvh = build_cwbvh_from_tris(&tris, params, &mut Duration::default());
+    // Exact duplicates (a mesh of copies of one triangle) make PLOC
+    // quadratic; they are told apart as for instances, from the boxes. A
+    // mesh without them is built from its triangles as always.
+    let bvh = match duplicates_separated(&tris) {
+        Some(boxes) if !params.pre_split => build_cwbvh(&boxes, params, &mut Duration::default()),
+        _ => build_cwbvh_from_tris(&tris, params, &mut Duration::default()),
+    };
     let triangles = bvh
         .primitive_indices
         .iter()
@@ -158,9 +164,8 @@ fn transformed_bounds(local: Aabb, m: &DAffine3) -> Aabb {
 /// two nodes choose each other, each pass merges a handful, and the build
 /// is quadratic (16,384 coincident spheres: 9 s). Distinct boxes restore
 /// the usual pairing. Growing a box keeps it conservative, and scenes
-/// without duplicates are untouched. Used for the TLAS (instances); a
-/// mesh's own duplicated triangles are not checked, as the check would
-/// cost about 9% of every BLAS build.
+/// without duplicates are untouched. Used for the TLAS (instances) and, after
+/// a cheap hash check ([`duplicates_separated`]), for a mesh's triangles.
 fn separate_duplicates(boxes: &mut [Aabb]) {
     let key = |b: &Aabb| [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
     let mut seen: std::collections::HashMap<[u32; 6], u32, BuildHasherDefault<FxHasher>> =
@@ -184,6 +189,48 @@ fn separate_duplicates(boxes: &mut [Aabb]) {
         b.min -= scale * Vec3A::new(next(), next(), next());
         b.max += scale * Vec3A::new(next(), next(), next());
     }
+}
+
+/// The triangles' boxes with exact duplicates grown apart
+/// ([`separate_duplicates`]), or `None` when no box repeats more than 64
+/// times. Pairs of equal boxes are common (a rectangle cut
+/// into two triangles) and harmless; what makes PLOC quadratic is a large
+/// group of them. The check sorts one 64-bit hash per box (a few percent of
+/// a build); only a long run of equal hashes goes on to the exact pass.
+fn duplicates_separated(tris: &[Triangle]) -> Option<Vec<Aabb>> {
+    /// Repeats of one box below which a BLAS is built as it always was
+    /// (a group of k equal boxes costs PLOC about k^2).
+    const MAX_REPEATS: usize = 64;
+    use std::hash::{BuildHasher, Hasher};
+    let key = |b: &Aabb| [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
+    let hasher = BuildHasherDefault::<FxHasher>::default();
+    let mut hashes: Vec<u64> = tris
+        .par_iter()
+        .map(|t| {
+            let mut h = hasher.build_hasher();
+            for k in key(&t.aabb()) {
+                h.write_u32(k);
+            }
+            h.finish()
+        })
+        .collect();
+    hashes.par_sort_unstable();
+    let longest = hashes
+        .chunk_by(|a, b| a == b)
+        .map(<[u64]>::len)
+        .max()
+        .unwrap_or(0);
+    if longest <= MAX_REPEATS {
+        return None;
+    }
+    let mut boxes: Vec<Aabb> = tris.iter().map(Triangle::aabb).collect();
+    let before: Vec<[u32; 6]> = boxes.iter().map(key).collect();
+    separate_duplicates(&mut boxes);
+    boxes
+        .iter()
+        .zip(&before)
+        .any(|(b, k)| key(b) != *k)
+        .then_some(boxes)
 }
 
 /// A fast, non-cryptographic hasher for the duplicate check (rustc's
