@@ -15,60 +15,66 @@ use super::surface::surface;
 use super::trace::intersect;
 use crate::settings::RenderSettings;
 
-/// Radiance along `o + t d` for a ray of `depth` whose path weight is
-/// `weight` (used only for `rules`, the wave loop's culling rule).
-pub fn radiance(
-    scene: &RenderScene,
-    rules: &SpawnRules,
-    o: Vec3A,
-    d: Vec3A,
-    depth: u32,
-    weight: Vec3,
-    stats: &mut RenderStats,
-) -> Vec3 {
-    let hit = intersect(scene, o, d, f32::INFINITY);
-    if !hit.is_hit() {
-        return scene.background;
-    }
-    let s = surface(scene, o, d, &hit);
-    let mut queries: Vec<ShadowQuery> = Vec::new();
-    let mut scratch = AreaScratch::default();
-    let shaded = shade(scene, d, &s, stats, &mut scratch, |q| queries.push(q));
-    let mut l = shaded.local;
-    for q in queries {
-        let v = visibility(scene, q.origin, q.dir, q.t_max);
-        let (rays, occluded) = if q.area {
-            (&mut stats.area_shadow_rays, &mut stats.area_shadow_occluded)
-        } else {
-            (&mut stats.shadow_rays, &mut stats.shadow_occluded)
-        };
-        *rays += 1;
-        if v == Vec3::ZERO {
-            *occluded += 1;
-        } else {
-            l += q.contribution * v;
-        }
-    }
-    for (ray, refracted) in [
-        (shaded.reflected, false),
-        (shaded.refracted, true),
-        (shaded.passed, true),
-    ] {
-        let Some(ray) = ray else { continue };
-        let Some(w) = rules.admit(&ray, depth, weight, stats) else {
-            continue;
-        };
-        if refracted {
-            stats.refraction_rays += 1;
-        } else {
-            stats.reflection_rays += 1;
-        }
-        l += ray.weight * radiance(scene, rules, ray.origin, ray.dir, depth + 1, w, stats);
-    }
-    l
+/// One worker's recursion: the frame, the culling rule, its statistics and
+/// the area lights' reusable buffers.
+pub struct Recursion<'a> {
+    pub scene: &'a RenderScene,
+    pub rules: SpawnRules,
+    pub stats: &'a mut RenderStats,
+    pub area: AreaScratch,
 }
 
-/// Renders a whole frame with [`radiance`] on the k x k grid, rows in
+impl Recursion<'_> {
+    /// Radiance along `o + t d` for a ray of `depth` whose path weight is
+    /// `weight` (used only for `rules`, the wave loop's culling rule).
+    pub fn radiance(&mut self, o: Vec3A, d: Vec3A, depth: u32, weight: Vec3) -> Vec3 {
+        let scene = self.scene;
+        let hit = intersect(scene, o, d, f32::INFINITY);
+        if !hit.is_hit() {
+            return scene.background;
+        }
+        let s = surface(scene, o, d, &hit);
+        let mut queries: Vec<ShadowQuery> = Vec::new();
+        let shaded = shade(scene, d, &s, self.stats, &mut self.area, |q| {
+            queries.push(q)
+        });
+        let mut l = shaded.local;
+        for q in queries {
+            let v = visibility(scene, q.origin, q.dir, q.t_max);
+            let stats = &mut *self.stats;
+            let (rays, occluded) = if q.area {
+                (&mut stats.area_shadow_rays, &mut stats.area_shadow_occluded)
+            } else {
+                (&mut stats.shadow_rays, &mut stats.shadow_occluded)
+            };
+            *rays += 1;
+            if v == Vec3::ZERO {
+                *occluded += 1;
+            } else {
+                l += q.contribution * v;
+            }
+        }
+        for (ray, refracted) in [
+            (shaded.reflected, false),
+            (shaded.refracted, true),
+            (shaded.passed, true),
+        ] {
+            let Some(ray) = ray else { continue };
+            let Some(w) = self.rules.admit(&ray, depth, weight, self.stats) else {
+                continue;
+            };
+            if refracted {
+                self.stats.refraction_rays += 1;
+            } else {
+                self.stats.reflection_rays += 1;
+            }
+            l += ray.weight * self.radiance(ray.origin, ray.dir, depth + 1, w);
+        }
+        l
+    }
+}
+
+/// Renders a whole frame with [`Recursion::radiance`] on the k x k grid, rows in
 /// parallel on the current rayon pool. `progress` gets 1 per finished row.
 pub fn render_recursive(
     scene: &RenderScene,
@@ -84,6 +90,12 @@ pub fn render_recursive(
         .into_par_iter()
         .map(|y| {
             let mut stats = RenderStats::default();
+            let mut walk = Recursion {
+                scene,
+                rules,
+                stats: &mut stats,
+                area: AreaScratch::default(),
+            };
             let row = (0..settings.width)
                 .map(|x| {
                     let mut sum = Vec3::ZERO;
@@ -91,15 +103,15 @@ pub fn render_recursive(
                         for a in 0..k {
                             let (fx, fy) = camera::sample_position(x, y, a, b, k);
                             let d = camera::direction(&scene.camera, fx, fy, inv_w, inv_h);
-                            stats.camera_rays += 1;
+                            walk.stats.camera_rays += 1;
                             let w = Vec3::splat(1.0 / n);
-                            sum += radiance(scene, &rules, Vec3A::ZERO, d, 0, w, &mut stats) / n;
+                            sum += walk.radiance(Vec3A::ZERO, d, 0, w) / n;
                         }
                     }
                     if sum.is_finite() {
                         sum
                     } else {
-                        stats.non_finite_pixels += 1;
+                        walk.stats.non_finite_pixels += 1;
                         Vec3::ZERO
                     }
                 })

@@ -167,7 +167,7 @@ fn transformed_bounds(local: Aabb, m: &DAffine3) -> Aabb {
 /// without duplicates are untouched. Used for the TLAS (instances) and, after
 /// a cheap hash check ([`duplicates_separated`]), for a mesh's triangles.
 fn separate_duplicates(boxes: &mut [Aabb]) {
-    let key = |b: &Aabb| [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
+    let key = box_key;
     let mut seen: std::collections::HashMap<[u32; 6], u32, BuildHasherDefault<FxHasher>> =
         std::collections::HashMap::with_capacity_and_hasher(boxes.len(), Default::default());
     for b in boxes.iter_mut() {
@@ -197,12 +197,17 @@ fn separate_duplicates(boxes: &mut [Aabb]) {
 /// into two triangles) and harmless; what makes PLOC quadratic is a large
 /// group of them. The check sorts one 64-bit hash per box (a few percent of
 /// a build); only a long run of equal hashes goes on to the exact pass.
+/// A box by its exact bits.
+fn box_key(b: &Aabb) -> [u32; 6] {
+    [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits)
+}
+
 fn duplicates_separated(tris: &[Triangle]) -> Option<Vec<Aabb>> {
     /// Repeats of one box below which a BLAS is built as it always was
     /// (a group of k equal boxes costs PLOC about k^2).
     const MAX_REPEATS: usize = 64;
     use std::hash::{BuildHasher, Hasher};
-    let key = |b: &Aabb| [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
+    let key = box_key;
     let hasher = BuildHasherDefault::<FxHasher>::default();
     let mut hashes: Vec<u64> = tris
         .par_iter()
