@@ -15,9 +15,11 @@ if [ -d ../../shared/assets/gltf ]; then
 fi
 for t in ron_scene gltf_file image_bytes; do
     dict=""
+    timeout=10
     case $t in
         ron_scene) dict="-dict=dict/ron.dict" ;;
-        gltf_file) dict="-dict=dict/gltf.dict" ;;
+        # The shared assets reach 1M triangles: seconds each under ASan.
+        gltf_file) dict="-dict=dict/gltf.dict"; timeout=60 ;;
     esac
-    cargo +nightly fuzz run -O "$t" "corpus/$t" -- -max_total_time="$secs" -timeout=10 -rss_limit_mb=4096 $dict
+    cargo +nightly fuzz run -O "$t" "corpus/$t" -- -max_total_time="$secs" -timeout="$timeout" -rss_limit_mb=4096 $dict
 done
