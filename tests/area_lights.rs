@@ -337,13 +337,7 @@ fn area_lights_are_bit_identical_across_threads_and_match_the_recursive_integrat
     };
     let a = render_with(1, false);
     let b = render_with(2, false);
-    let bits = |f: &wavetrace::Film| -> Vec<[u32; 3]> {
-        f.pixels
-            .iter()
-            .map(|p| p.to_array().map(f32::to_bits))
-            .collect()
-    };
-    assert_eq!(bits(&a.film), bits(&b.film));
+    assert_eq!(common::film_bits(&a.film), common::film_bits(&b.film));
     assert_eq!(a.stats, b.stats);
     assert!(a.stats.area_shadow_rays > 0 && a.stats.area_shadow_occluded > 0);
     // The same samples, summed depth-first: equal to rounding.

@@ -130,13 +130,7 @@ fn one_and_two_threads_give_identical_bits() {
     };
     let a = render_with(1);
     let b = render_with(2);
-    let bits = |f: &wavetrace::Film| -> Vec<[u32; 3]> {
-        f.pixels
-            .iter()
-            .map(|p| p.to_array().map(f32::to_bits))
-            .collect()
-    };
-    assert_eq!(bits(&a.film), bits(&b.film));
+    assert_eq!(common::film_bits(&a.film), common::film_bits(&b.film));
     assert_eq!(a.stats, b.stats);
 }
 

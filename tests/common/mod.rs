@@ -46,6 +46,14 @@ pub fn scenes_dir_files() -> Vec<PathBuf> {
     v
 }
 
+/// A film's pixels as bits, for bit-identity checks.
+pub fn film_bits(f: &wavetrace::Film) -> Vec<[u32; 3]> {
+    f.pixels
+        .iter()
+        .map(|p| p.to_array().map(f32::to_bits))
+        .collect()
+}
+
 pub fn exists(p: &Path) -> bool {
     p.exists()
 }
