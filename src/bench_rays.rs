@@ -3,8 +3,8 @@
 //! same rays). The mesh's BVH is built as `render` builds it (the frame
 //! systems: a BLAS at the default quality and a TLAS over its one
 //! instance), and the rays are traced as `render` traces a wave: in chunks,
-//! one chunk per worker at a time, each ray through `trace::intersect` or
-//! `trace::occluded`.
+//! one chunk per worker at a time, through `trace::packet::intersect_batch`
+//! or `occluded_batch` (packets of eight where directions agree).
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::material::Material;
 use crate::render::rays::RayBatch;
 use crate::render::scene::RenderScene;
-use crate::render::trace::{intersect, occluded};
+use crate::render::trace::packet::{PacketStacks, intersect_batch, occluded_batch};
 use crate::scene::Scene;
 use crate::scene::components::{Camera, GlobalTransform, MaterialRef, Name, Shape, Transform};
 use crate::scene::meshfile::raw::{read_raw, read_words};
@@ -26,9 +26,9 @@ use crate::settings::RenderSettings;
 /// What is asked of each ray.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Query {
-    /// The closest hit (`trace::intersect`); a hit is any.
+    /// The closest hit (`trace::packet::intersect_batch`); a hit is any.
     Closest,
-    /// Whether anything lies before `t_max` (`trace::occluded`).
+    /// Whether anything lies before `t_max` (`trace::packet::occluded_batch`).
     Any,
 }
 
@@ -97,14 +97,16 @@ pub fn trace_all(scene: &RenderScene, rays: &RayBatch, query: Query) -> u64 {
     (0..chunks)
         .into_par_iter()
         .map(|c| {
+            let range = c * CHUNK..((c + 1) * CHUNK).min(rays.len());
+            let mut stacks = PacketStacks::default();
             let mut hits = 0u64;
-            for i in c * CHUNK..((c + 1) * CHUNK).min(rays.len()) {
-                let (o, d, t) = (rays.origin(i), rays.direction(i), rays.t_max[i]);
-                let hit = match query {
-                    Query::Closest => intersect(scene, o, d, t).is_hit(),
-                    Query::Any => occluded(scene, o, d, t),
-                };
-                hits += hit as u64;
+            match query {
+                Query::Closest => intersect_batch(scene, rays, range, &mut stacks, |_, h| {
+                    hits += h.is_hit() as u64
+                }),
+                Query::Any => occluded_batch(scene, rays, range, &mut stacks, |_, blocked| {
+                    hits += blocked as u64
+                }),
             }
             hits
         })

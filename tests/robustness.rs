@@ -11,37 +11,76 @@ use wavetrace::geom::offset::offset_ray_origin;
 use wavetrace::geom::optics::{fresnel_dielectric, reflect, refract};
 use wavetrace::light::Light;
 use wavetrace::material::Material;
+use wavetrace::render::rays::RayBatch;
 use wavetrace::render::render_frame;
 use wavetrace::render::scene::RenderScene;
 use wavetrace::render::shade::shade;
 use wavetrace::render::stats::RenderStats;
 use wavetrace::render::surface::surface;
+use wavetrace::render::trace::packet::{
+    LANES, PacketStacks, intersect_batch, intersect_batch_scalar, occluded_batch,
+    occluded_batch_scalar,
+};
 use wavetrace::render::trace::{Hit, intersect_scalar, occluded_scalar};
 use wavetrace::scene::components::{MeshGeometry, Shape, Transform};
 
 const SCALES: [f64; 6] = [1e-4, 1e-2, 1.0, 1e2, 1e4, 1e6];
 const FAR: DVec3 = DVec3::new(148376.0, 1234.0, -223423.0);
 
+fn bits(h: &Hit) -> (u32, u32, u32, u32, u32) {
+    (
+        h.t.to_bits(),
+        h.instance,
+        h.prim,
+        h.u.to_bits(),
+        h.v.to_bits(),
+    )
+}
+
+/// A packet around ray `(o, d)`: the ray itself in lane 0 and seven rays
+/// that fan out from it in the same octant (so the batch travels as one
+/// packet, with lanes that part ways in the BVH), each with `t_max`.
+fn fan(o: Vec3A, d: Vec3A, t_max: f32) -> RayBatch {
+    let mut rays = RayBatch::with_capacity(LANES);
+    rays.push(o, d, t_max);
+    let scale = d.abs().max_element();
+    for k in 1..LANES {
+        let a = k as f32 * 1e-3;
+        // Nudge each component by up to a few tenths of a percent of the
+        // largest, keeping its sign.
+        let nudge = Vec3A::new(a, -0.7 * a, 0.4 * a) * scale;
+        let dk = (d + nudge).copysign(d);
+        rays.push(o, dk, t_max);
+    }
+    rays
+}
+
 /// `trace::intersect` (the AVX2 + FMA build where the CPU has it), checked
-/// on every ray of the suite against the baseline build: the same hit, bit
-/// for bit.
+/// on every ray of the suite against the baseline build, and against the
+/// packet kernels (both builds) on a packet of eight rays fanned out from
+/// it: the same hit, bit for bit, on every lane.
 fn intersect(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     let h = wavetrace::render::trace::intersect(rs, o, d, t_max);
     let s = intersect_scalar(rs, o, d, t_max);
-    let bits = |h: &Hit| {
-        (
-            h.t.to_bits(),
-            h.instance,
-            h.prim,
-            h.u.to_bits(),
-            h.v.to_bits(),
-        )
-    };
     assert_eq!(
         bits(&h),
         bits(&s),
         "SIMD and scalar builds disagree on {o} + t {d}"
     );
+    let rays = fan(o, d, t_max);
+    let mut stacks = PacketStacks::default();
+    let mut lanes = Vec::new();
+    intersect_batch(rs, &rays, 0..LANES, &mut stacks, |i, h| lanes.push((i, h)));
+    intersect_batch_scalar(rs, &rays, 0..LANES, &mut stacks, |i, h| lanes.push((i, h)));
+    assert_eq!(lanes.len(), 2 * LANES);
+    for (i, p) in lanes {
+        let single = intersect_scalar(rs, rays.origin(i), rays.direction(i), t_max);
+        assert_eq!(
+            bits(&p),
+            bits(&single),
+            "packet and single-ray kernels disagree on lane {i} around {o} + t {d}"
+        );
+    }
     h
 }
 
@@ -53,6 +92,19 @@ fn occluded(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
         occluded_scalar(rs, o, d, t_max),
         "SIMD and scalar builds disagree on {o} + t {d}"
     );
+    let rays = fan(o, d, t_max);
+    let mut stacks = PacketStacks::default();
+    let mut lanes = Vec::new();
+    occluded_batch(rs, &rays, 0..LANES, &mut stacks, |i, b| lanes.push((i, b)));
+    occluded_batch_scalar(rs, &rays, 0..LANES, &mut stacks, |i, b| lanes.push((i, b)));
+    assert_eq!(lanes.len(), 2 * LANES);
+    for (i, p) in lanes {
+        let single = occluded_scalar(rs, rays.origin(i), rays.direction(i), t_max);
+        assert_eq!(
+            p, single,
+            "packet and single-ray kernels disagree on lane {i} around {o} + t {d}"
+        );
+    }
     h
 }
 

@@ -3,6 +3,9 @@
 //! camera rays -> loop { intersect -> shade -> shadow any-hit (point-like
 //! lights, then area lights) -> next wave }
 //!
+//! Waves and opaque shadow batches are traced eight rays at a time where
+//! their directions agree (`trace::packet`).
+//!
 //! Whitted's model is linear in the reflected and refracted radiance, so the
 //! recursion flattens into independent weighted rays: each hit adds
 //! `weight * local` to its pixel and spawns children of weight
@@ -20,7 +23,8 @@ use super::shade::{SpawnRules, shade, visibility};
 use super::stats::RenderStats;
 use super::surface::surface;
 use super::tiles::Tile;
-use super::trace::{Hit, NO_HIT, intersect, occluded};
+use super::trace::packet::{PacketStacks, intersect_batch, occluded_batch};
+use super::trace::{Hit, NO_HIT};
 use crate::settings::RenderSettings;
 
 /// One worker's buffers, reused tile after tile.
@@ -32,6 +36,7 @@ pub struct Workspace {
     /// Shadow rays toward area lights: a wave of their own.
     area_shadows: ShadowBatch,
     area: AreaScratch,
+    stacks: PacketStacks,
 }
 
 impl Workspace {
@@ -43,6 +48,7 @@ impl Workspace {
             shadows: ShadowBatch::with_capacity(rays_per_tile),
             area_shadows: ShadowBatch::default(),
             area: AreaScratch::default(),
+            stacks: PacketStacks::default(),
         }
     }
 }
@@ -166,12 +172,13 @@ impl<'a> Stages<'a> {
                 shadows,
                 area_shadows,
                 area,
+                stacks,
             } = ws;
             observer.wave(current);
-            self.intersect(current, hits);
+            self.intersect(current, hits, stacks);
             self.shade(current, hits, next, shadows, area_shadows, area);
             observer.shadows(shadows);
-            self.shadow(shadows);
+            self.shadow(shadows, stacks);
             if !area_shadows.rays.is_empty() {
                 observer.shadows(area_shadows);
                 self.area_shadow(area_shadows);
@@ -181,22 +188,22 @@ impl<'a> Stages<'a> {
         }
     }
 
-    fn intersect(&mut self, wave: &Wave, hits: &mut HitBatch) {
+    fn intersect(&mut self, wave: &Wave, hits: &mut HitBatch, stacks: &mut PacketStacks) {
         hits.clear();
-        let rays = &wave.rays;
-        for i in 0..wave.len() {
-            match wave.paths.kind[i] {
+        for &kind in &wave.paths.kind {
+            match kind {
                 RayKind::Camera => self.stats.camera_rays += 1,
                 RayKind::Reflection => self.stats.reflection_rays += 1,
                 RayKind::Refraction => self.stats.refraction_rays += 1,
             }
-            let h = intersect(self.scene, rays.origin(i), rays.direction(i), rays.t_max[i]);
+        }
+        intersect_batch(self.scene, &wave.rays, 0..wave.len(), stacks, |_, h| {
             hits.t.push(h.t);
             hits.instance.push(h.instance);
             hits.prim.push(h.prim);
             hits.u.push(h.u);
             hits.v.push(h.v);
-        }
+        });
     }
 
     /// Shades every hit of `wave`: local terms to the pixels, shadow
@@ -255,20 +262,21 @@ impl<'a> Stages<'a> {
         }
     }
 
-    fn shadow(&mut self, shadows: &ShadowBatch) {
+    fn shadow(&mut self, shadows: &ShadowBatch, stacks: &mut PacketStacks) {
         let rays = &shadows.rays;
         self.stats.shadow_rays += rays.len() as u64;
         if self.scene.transmissive_shadows {
             self.stats.shadow_occluded += self.attenuated(shadows);
             return;
         }
-        for j in 0..rays.len() {
-            if occluded(self.scene, rays.origin(j), rays.direction(j), rays.t_max[j]) {
-                self.stats.shadow_occluded += 1;
+        let (out, stats) = (&mut *self.out, &mut *self.stats);
+        occluded_batch(self.scene, rays, 0..rays.len(), stacks, |j, blocked| {
+            if blocked {
+                stats.shadow_occluded += 1;
             } else {
-                self.out[shadows.pixel[j] as usize] += shadows.contribution[j];
+                out[shadows.pixel[j] as usize] += shadows.contribution[j];
             }
-        }
+        });
     }
 
     /// The area-light shadow wave.

@@ -1,6 +1,16 @@
 //! Ray queries against a `RenderScene`: closest hit and any hit (shadows),
 //! through obvhs' CWBVH traversal (TLAS over instances, a BLAS per mesh)
-//! with this crate's own primitive tests.
+//! with this crate's own primitive tests, one ray at a time here and eight
+//! at a time in [`packet`].
+//!
+//! The closest hit does not depend on the order in which a traversal meets
+//! the primitives, so the single-ray and packet kernels (which visit nodes
+//! in different orders) agree on every ray: hits are ranked by `t`, then by
+//! instance, then by primitive index (see [`better`]), and every cut-off
+//! that culls boxes or rejects a primitive early is loose enough never to
+//! drop a hit that ties the best so far (see [`cull`], [`local_bound`]).
+
+pub mod packet;
 
 use glam::{UVec2, Vec3A, Vec4};
 use obvhs::cwbvh::node::{CwBvhNode, extract_byte64};
@@ -159,7 +169,41 @@ pub fn node_hits(node: &CwBvhNode, ray: &BoxRay, oct_inv4: u32) -> u32 {
     hit_mask
 }
 
-/// Closest triangle of `blas` along a local ray, or `None`.
+/// Whether a hit at `t` with tie-break key `key` beats the best so far,
+/// `(best_t, best_key)`: nearer, or as near with a smaller key. A search
+/// that starts at `(t_max, 0)` accepts only `t < t_max`.
+#[inline(always)]
+pub fn better<K: PartialOrd>(t: f32, key: K, best_t: f32, best_key: K) -> bool {
+    t < best_t || (t == best_t && key < best_key)
+}
+
+/// The far end of box culling and of a primitive test's own early-out for
+/// a closest-hit search whose best is `t`: slightly beyond it, so that a
+/// box or triangle whose computed distance ties `t` (or lies an ulp or two
+/// above it through the rounding of box planes) is still tested and ranked
+/// by [`better`] instead of being dropped by the order of traversal.
+#[inline(always)]
+pub fn cull(t: f32) -> f32 {
+    const SLACK: f32 = 1.0 + 1.0 / 4096.0;
+    t * SLACK
+}
+
+/// A local-space bound for an instance whose ray was shifted by `dt`
+/// (see `transform_ray`): every local `t` with `fl(t + dt) <= best` is at
+/// most this, so an instance is never cut short of a hit that could still
+/// tie the best.
+#[inline(always)]
+pub fn local_bound(best: f32, dt: f32) -> f32 {
+    (best - dt) + (best.abs() + dt.abs()) * (8.0 * f32::EPSILON) + f32::MIN_POSITIVE
+}
+
+/// The tie-break key of a hit on primitive `prim` of instance `instance`.
+#[inline(always)]
+pub fn hit_key(instance: u32, prim: u32) -> u64 {
+    ((instance as u64) << 32) | prim as u64
+}
+
+/// Closest triangle of `blas` along a local ray, `t < t_max`, or `None`.
 #[inline]
 pub fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
     blas_closest_by(blas, o, d, t_max, |_| true)
@@ -176,7 +220,8 @@ pub struct TriangleHit {
     pub b2: f32,
 }
 
-/// [`blas_closest`] counting only the hits `accept` allows.
+/// [`blas_closest`] counting only the hits `accept` allows: of those, the
+/// nearest, and of equally near ones the lowest primitive index.
 #[inline(always)]
 fn blas_closest_by(
     blas: &Blas,
@@ -185,7 +230,8 @@ fn blas_closest_by(
     t_max: f32,
     accept: impl Fn(TriangleHit) -> bool,
 ) -> Option<(f32, u32, f32, f32)> {
-    let mut ray = BoxRay::new(o, d, t_max);
+    let mut ray = BoxRay::new(o, d, cull(t_max));
+    let (mut best_t, mut best_prim) = (t_max, 0);
     let mut best = None;
     let mut state = blas.bvh.new_traversal(ray.dir);
     let mut node;
@@ -195,17 +241,20 @@ fn blas_closest_by(
         state,
         node_hits(node, &ray, state.oct_inv4),
         {
-            let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
+            let prim = state.primitive_id;
+            let [p0, p1, p2] = blas.triangles[prim as usize];
             if let Some(h) = intersect::triangle(o, d, p0, p1, p2, ray.t_max)
+                && better(h.t, prim, best_t, best_prim)
                 && accept(TriangleHit {
-                    prim: state.primitive_id,
+                    prim,
                     front: d.dot((p1 - p0).cross(p2 - p0)) <= 0.0,
                     b1: h.b1,
                     b2: h.b2,
                 })
             {
-                ray.t_max = h.t;
-                best = Some((h.t, state.primitive_id, h.b1, h.b2));
+                (best_t, best_prim) = (h.t, prim);
+                ray.t_max = cull(h.t);
+                best = Some((h.t, prim, h.b1, h.b2));
             }
         }
     );
@@ -276,8 +325,9 @@ fn blas_any_by(
     hit
 }
 
-/// Intersects one instance; returns (t, prim, u, v) in render space if it
-/// is hit before `t_max`.
+/// Intersects one instance; returns its closest (t, prim, u, v), `t` in
+/// render space, if that can rank no worse than a hit at `t_max` (the
+/// caller ranks it: the result may lie a little beyond `t_max`).
 #[inline(always)]
 fn intersect_instance(
     scene: &RenderScene,
@@ -287,7 +337,7 @@ fn intersect_instance(
     t_max: f32,
 ) -> Option<(f32, u32, f32, f32)> {
     let (ol, dl, dt) = transform_ray(&inst.to_local, o, d);
-    let tl_max = t_max - dt;
+    let tl_max = local_bound(t_max, dt);
     let local = match inst.shape {
         InstanceShape::Sphere { radius } => {
             intersect::sphere(ol, dl, radius, tl_max).map(|t| (t, 0, 0.0, 0.0))
@@ -307,9 +357,7 @@ fn intersect_instance(
             }
         }
     };
-    local
-        .map(|(t, p, u, v)| (t + dt, p, u, v))
-        .filter(|h| h.0 < t_max)
+    local.map(|(t, p, u, v)| (t + dt, p, u, v))
 }
 
 #[inline(always)]
@@ -326,7 +374,7 @@ fn occludes_instance(scene: &RenderScene, inst: &Instance, o: Vec3A, d: Vec3A, t
                 blas_any(blas, ol, dl, t_max - dt)
             }
         }
-        _ => intersect_instance(scene, inst, o, d, t_max).is_some(),
+        _ => intersect_instance(scene, inst, o, d, t_max).is_some_and(|h| h.0 < t_max),
     }
 }
 
@@ -387,37 +435,77 @@ pub fn intersect_scalar(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> 
 
 #[inline(always)]
 fn intersect_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
-    let mut hit = Hit::MISS;
     if !valid_ray(o, d) {
-        return hit;
+        return Hit::MISS;
     }
-    let mut best = t_max;
-    let mut record = |i: u32, h: Option<(f32, u32, f32, f32)>, best: &mut f32| {
-        if let Some((t, prim, u, v)) = h {
-            *best = t;
-            hit = Hit {
-                t,
-                instance: i,
-                prim,
-                u,
-                v,
-            };
-        }
-    };
+    let mut best = Best::new(t_max);
     for i in scene.bounded_count..scene.instances.len() as u32 {
-        let h = intersect_instance(scene, &scene.instances[i as usize], o, d, best);
-        record(i, h, &mut best);
+        let h = intersect_instance(scene, &scene.instances[i as usize], o, d, best.hit.t);
+        best.offer(i, h);
     }
     let tlas = &scene.tlas;
-    let mut ray = BoxRay::new(o, d, best);
+    let mut ray = BoxRay::new(o, d, cull(best.hit.t));
     let mut state = tlas.new_traversal(ray.dir);
     let mut node;
     traverse!(tlas, node, state, node_hits(node, &ray, state.oct_inv4), {
         let i = tlas.primitive_indices[state.primitive_id as usize];
-        let h = intersect_instance(scene, &scene.instances[i as usize], o, d, ray.t_max);
-        record(i, h, &mut ray.t_max);
+        let h = intersect_instance(scene, &scene.instances[i as usize], o, d, best.hit.t);
+        if best.offer(i, h) {
+            ray.t_max = cull(best.hit.t);
+        }
     });
-    hit
+    best.finish()
+}
+
+/// The best hit of a closest-hit search so far, ranked by [`better`].
+#[derive(Clone, Copy)]
+struct Best {
+    /// `hit.t` is the search's limit until something is hit.
+    hit: Hit,
+    key: u64,
+}
+
+impl Best {
+    #[inline(always)]
+    fn new(t_max: f32) -> Self {
+        Self {
+            hit: Hit {
+                t: t_max,
+                ..Hit::MISS
+            },
+            key: 0,
+        }
+    }
+
+    /// Takes instance `i`'s hit `h` if it ranks better; returns whether.
+    #[inline(always)]
+    fn offer(&mut self, i: u32, h: Option<(f32, u32, f32, f32)>) -> bool {
+        let Some((t, prim, u, v)) = h else {
+            return false;
+        };
+        let key = hit_key(i, prim);
+        if !better(t, key, self.hit.t, self.key) {
+            return false;
+        }
+        self.key = key;
+        self.hit = Hit {
+            t,
+            instance: i,
+            prim,
+            u,
+            v,
+        };
+        true
+    }
+
+    #[inline(always)]
+    fn finish(self) -> Hit {
+        if self.hit.is_hit() {
+            self.hit
+        } else {
+            Hit::MISS
+        }
+    }
 }
 
 /// Whether anything blocks `o + t d` for `0 < t < t_max` (an any-hit

@@ -1,0 +1,748 @@
+//! Eight rays at a time: packet traversal of the same CWBVHs that the
+//! single-ray kernels walk, for the waves' coherent rays.
+//!
+//! A packet is eight rays in structure-of-arrays lanes with an active mask
+//! (Wald, Slusallek, Benthin and Wagner 2001; Embree's packet kernels, in
+//! the form Benthin et al. 2012 combine with single rays). Each node is
+//! fetched and its quantized child boxes decoded once per packet instead of
+//! once per ray, and each child box is tested against all eight lanes at
+//! once (the lane loop compiles to one AVX2 instruction per step under the
+//! runtime dispatch, to two SSE ones in the baseline build). A child is
+//! visited with the lanes that hit it, nearest first by the leading lane's
+//! entry distance; a lane leaves the packet when its any-hit query is
+//! answered, and a stacked node is re-culled against each lane's current
+//! best on the way out. Triangles are tested per lane with the scalar
+//! watertight test ([`intersect::triangle`]), so a lane's hits are the
+//! single-ray kernel's hits, bit for bit.
+//!
+//! Which rays travel as a packet is decided per group of eight consecutive
+//! rays of a wave: when their directions share an octant (camera rays of
+//! neighbouring pixels, shadow rays toward one light, most mirror rays off
+//! one surface) they do; otherwise each goes alone. Closest hits do not
+//! depend on traversal order (see the parent module), so the choice never
+//! changes a hit, only the time it takes.
+
+use std::ops::Range;
+
+use glam::Vec3A;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::node::CwBvhNode;
+
+use super::{
+    BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_impl, intersect_instance,
+    local_bound, occluded_impl, occludes_instance, valid_ray,
+};
+use crate::geom::float::gamma;
+use crate::geom::intersect;
+use crate::geom::offset::transform_ray;
+use crate::render::rays::RayBatch;
+use crate::render::scene::{Blas, InstanceShape, RenderScene};
+
+/// Rays per packet.
+pub const LANES: usize = 8;
+
+type F8 = [f32; LANES];
+
+/// The lanes in `mask`, lowest first.
+#[inline(always)]
+fn lanes(mut mask: u8) -> impl Iterator<Item = usize> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let i = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            i
+        })
+    })
+}
+
+/// `a < b ? a : b`, which is one `minps` (no NaN reaches it: origins and
+/// clamped inverse directions are finite).
+#[inline(always)]
+fn min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+#[inline(always)]
+fn max(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// Eight rays prepared for box tests, as [`BoxRay`] prepares one.
+#[derive(Clone, Copy, Default)]
+struct Packet {
+    o: [F8; 3],
+    d: [F8; 3],
+    inv: [F8; 3],
+    /// Per lane, the far end of box culling.
+    cull: F8,
+}
+
+impl Packet {
+    #[inline(always)]
+    fn set(&mut self, i: usize, o: Vec3A, d: Vec3A, cull: f32) {
+        let r = BoxRay::new(o, d, cull);
+        for a in 0..3 {
+            self.o[a][i] = o[a];
+            self.d[a][i] = d[a];
+            self.inv[a][i] = r.inv_dir[a];
+        }
+        self.cull[i] = cull;
+    }
+
+    #[inline(always)]
+    fn origin(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.o[0][i], self.o[1][i], self.o[2][i])
+    }
+
+    #[inline(always)]
+    fn dir(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.d[0][i], self.d[1][i], self.d[2][i])
+    }
+}
+
+/// A node waiting on the stack, with the lanes that hit its box and where
+/// each entered it.
+#[derive(Clone, Copy)]
+struct Entry {
+    node: u32,
+    lanes: u8,
+    t_near: F8,
+}
+
+/// Traversal stacks, reused packet after packet (one for the TLAS, one for
+/// the BLAS below it): the kernels allocate nothing once they have grown.
+#[derive(Default)]
+pub struct PacketStacks {
+    tlas: Vec<Entry>,
+    blas: Vec<Entry>,
+}
+
+/// The lanes whose ray hits child `c` of `node`, and where each enters it.
+///
+/// The same conservative test as [`super::node_hits`]: planes decoded as
+/// `p + q * extent` and widened outward by one rounding, the slab
+/// interval's far end widened by `1 + 2 gamma(3)`.
+#[inline(always)]
+fn child_lanes(node: &CwBvhNode, c: usize, ext: Vec3A, rays: &Packet, t_near: &mut F8) -> u8 {
+    const WIDEN_FAR: f32 = 1.0 + 2.0 * gamma(3);
+    const PLANE_ULP: f32 = f32::EPSILON;
+    let lo = |q: u8, p: f32, e: f32| {
+        let v = p + q as f32 * e;
+        v - v.abs() * PLANE_ULP
+    };
+    let hi = |q: u8, p: f32, e: f32| {
+        let v = p + q as f32 * e;
+        v + v.abs() * PLANE_ULP
+    };
+    let lo = [
+        lo(node.child_min_x[c], node.p.x, ext.x),
+        lo(node.child_min_y[c], node.p.y, ext.y),
+        lo(node.child_min_z[c], node.p.z, ext.z),
+    ];
+    let hi = [
+        hi(node.child_max_x[c], node.p.x, ext.x),
+        hi(node.child_max_y[c], node.p.y, ext.y),
+        hi(node.child_max_z[c], node.p.z, ext.z),
+    ];
+    let mut t_far = [0.0f32; LANES];
+    for i in 0..LANES {
+        let mut near = 0.0f32;
+        let mut far = f32::INFINITY;
+        for a in 0..3 {
+            let t0 = (lo[a] - rays.o[a][i]) * rays.inv[a][i];
+            let t1 = (hi[a] - rays.o[a][i]) * rays.inv[a][i];
+            near = max(near, min(t0, t1));
+            far = min(far, max(t0, t1));
+        }
+        t_near[i] = near;
+        t_far[i] = min(far * WIDEN_FAR, rays.cull[i]);
+    }
+    le_mask(t_near, &t_far)
+}
+
+/// The lanes where `a[i] <= b[i]`, as a bit mask.
+#[inline(always)]
+fn le_mask(a: &F8, b: &F8) -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cmple_ps, _mm_loadu_ps, _mm_movemask_ps};
+        // SAFETY: SSE is part of the x86-64 baseline, and both loads read
+        // four floats inside an eight-float array.
+        unsafe {
+            let lo = _mm_cmple_ps(_mm_loadu_ps(a.as_ptr()), _mm_loadu_ps(b.as_ptr()));
+            let hi = _mm_cmple_ps(
+                _mm_loadu_ps(a.as_ptr().add(4)),
+                _mm_loadu_ps(b.as_ptr().add(4)),
+            );
+            (_mm_movemask_ps(lo) | (_mm_movemask_ps(hi) << 4)) as u8
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut m = 0;
+        for i in 0..LANES {
+            m |= ((a[i] <= b[i]) as u8) << i;
+        }
+        m
+    }
+}
+
+/// What a walk does at a primitive. A trait rather than a closure: its
+/// `#[inline(always)]` method is inlined into the dispatching function, so
+/// it is compiled with that function's target features (a closure the
+/// optimiser keeps out of line would be built for the baseline CPU).
+trait Leaf {
+    /// Visits primitive slot `prim` (an index into the BVH's primitive
+    /// order) with the `lanes` whose ray reached it; may lower lanes'
+    /// `cull` (closest hit); returns the lanes that are finished (any hit).
+    fn visit(&mut self, prim: u32, lanes: u8, rays: &mut Packet) -> u8;
+}
+
+/// Walks `bvh` with the packet's `active` lanes, handing each primitive
+/// slot the lanes reach to `leaf`.
+#[inline(always)]
+fn walk(
+    bvh: &CwBvh,
+    rays: &mut Packet,
+    mut active: u8,
+    stack: &mut Vec<Entry>,
+    leaf: &mut impl Leaf,
+) {
+    if bvh.nodes.is_empty() {
+        return;
+    }
+    stack.clear();
+    stack.push(Entry {
+        node: 0,
+        lanes: active,
+        t_near: [f32::NEG_INFINITY; LANES],
+    });
+    while let Some(e) = stack.pop() {
+        let m = e.lanes & active & le_mask(&e.t_near, &rays.cull);
+        if m == 0 {
+            continue;
+        }
+        let node = &bvh.nodes[e.node as usize];
+        let ext = node.compute_extent();
+        let mut inner = [(0.0f32, 0u32, 0u8); 8];
+        let mut near = [[0.0f32; LANES]; 8];
+        let mut n = 0;
+        for c in 0..8 {
+            if node.child_meta[c] == 0 {
+                continue;
+            }
+            let hit = child_lanes(node, c, ext, rays, &mut near[n]) & m & active;
+            if hit == 0 {
+                continue;
+            }
+            if node.is_leaf(c) {
+                let (first, count) = node.child_primitives(c);
+                for p in first..first + count {
+                    let reach = hit & active;
+                    if reach == 0 {
+                        break;
+                    }
+                    active &= !leaf.visit(p, reach, rays);
+                }
+                if active == 0 {
+                    return;
+                }
+            } else {
+                let lead = near[n][hit.trailing_zeros() as usize];
+                inner[n] = (lead, node.child_node_index(c), hit);
+                n += 1;
+            }
+        }
+        // Push far to near, so the nearest child is walked first.
+        let mut order = [0usize, 1, 2, 3, 4, 5, 6, 7];
+        for a in 1..n {
+            let mut b = a;
+            while b > 0 && inner[order[b - 1]].0 < inner[order[b]].0 {
+                order.swap(b - 1, b);
+                b -= 1;
+            }
+        }
+        for &k in &order[..n] {
+            stack.push(Entry {
+                node: inner[k].1,
+                lanes: inner[k].2,
+                t_near: near[k],
+            });
+        }
+    }
+}
+
+/// Each lane's closest accepted triangle within a BLAS, ranked as
+/// `super::blas_closest_by` ranks one ray's (so each lane gets that
+/// function's answer).
+struct ClosestTriangles<'a, A> {
+    blas: &'a Blas,
+    accept: A,
+    /// The lane's limit until it finds a triangle.
+    t: F8,
+    prim: [u32; LANES],
+    b1: F8,
+    b2: F8,
+    found: u8,
+}
+
+impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
+    /// Searches `blas` for the `active` lanes of local rays `rays`, lane `i`
+    /// within `bound[i]`.
+    #[inline(always)]
+    fn search(
+        blas: &'a Blas,
+        rays: &mut Packet,
+        active: u8,
+        bound: &F8,
+        stack: &mut Vec<Entry>,
+        accept: A,
+    ) -> Self {
+        let mut s = Self {
+            blas,
+            accept,
+            t: *bound,
+            prim: [0; LANES],
+            b1: [0.0; LANES],
+            b2: [0.0; LANES],
+            found: 0,
+        };
+        rays.cull = bound.map(cull);
+        walk(&blas.bvh, rays, active, stack, &mut s);
+        s
+    }
+}
+
+impl<A: Fn(TriangleHit) -> bool> Leaf for ClosestTriangles<'_, A> {
+    #[inline(always)]
+    fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
+        let [p0, p1, p2] = self.blas.triangles[prim as usize];
+        for i in lanes(hit) {
+            let (o, d) = (rays.origin(i), rays.dir(i));
+            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, rays.cull[i])
+                && better(h.t, prim, self.t[i], self.prim[i])
+                && (self.accept)(TriangleHit {
+                    prim,
+                    front: d.dot((p1 - p0).cross(p2 - p0)) <= 0.0,
+                    b1: h.b1,
+                    b2: h.b2,
+                })
+            {
+                self.t[i] = h.t;
+                self.prim[i] = prim;
+                self.b1[i] = h.b1;
+                self.b2[i] = h.b2;
+                self.found |= 1 << i;
+                rays.cull[i] = cull(h.t);
+            }
+        }
+        0
+    }
+}
+
+/// The lanes that some accepted triangle of a BLAS blocks before their
+/// `t_max`.
+struct AnyTriangle<'a, A> {
+    blas: &'a Blas,
+    accept: A,
+    t_max: F8,
+    blocked: u8,
+}
+
+impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
+    /// Searches `blas` for the `active` lanes of local rays `rays`.
+    #[inline(always)]
+    fn search(
+        blas: &'a Blas,
+        rays: &mut Packet,
+        active: u8,
+        t_max: F8,
+        stack: &mut Vec<Entry>,
+        accept: A,
+    ) -> u8 {
+        let mut s = Self {
+            blas,
+            accept,
+            t_max,
+            blocked: 0,
+        };
+        rays.cull = t_max;
+        walk(&blas.bvh, rays, active, stack, &mut s);
+        s.blocked
+    }
+}
+
+impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
+    #[inline(always)]
+    fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
+        let [p0, p1, p2] = self.blas.triangles[prim as usize];
+        let mut done = 0;
+        for i in lanes(hit) {
+            let (o, d) = (rays.origin(i), rays.dir(i));
+            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, self.t_max[i])
+                && (self.accept)(TriangleHit {
+                    prim,
+                    front: true,
+                    b1: h.b1,
+                    b2: h.b2,
+                })
+            {
+                done |= 1 << i;
+            }
+        }
+        self.blocked |= done;
+        done
+    }
+}
+
+/// Up to eight rays of `rays` from `first` (`n` of them) as a packet of
+/// render-space rays; returns it and the lanes that hold a traceable ray.
+#[inline(always)]
+fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
+    let mut p = Packet::default();
+    let mut active = 0;
+    for i in 0..n {
+        let (o, d) = (rays.origin(first + i), rays.direction(first + i));
+        if valid_ray(o, d) {
+            p.set(i, o, d, rays.t_max[first + i]);
+            active |= 1 << i;
+        }
+    }
+    (p, active)
+}
+
+/// The instance layer of a closest-hit packet: each lane's best hit so
+/// far, ranked as `super::Best` ranks one ray's.
+struct ClosestInstances<'a> {
+    scene: &'a RenderScene,
+    stack: &'a mut Vec<Entry>,
+    /// The lane's limit until it hits something.
+    t: F8,
+    key: [u64; LANES],
+    hits: [Hit; LANES],
+}
+
+impl ClosestInstances<'_> {
+    /// Takes instance `inst`'s hit `h` for lane `i` if it ranks better, and
+    /// narrows the lane's culling to it.
+    #[inline(always)]
+    fn offer(&mut self, i: usize, inst: u32, h: Option<(f32, u32, f32, f32)>, world: &mut Packet) {
+        let Some((t, prim, u, v)) = h else {
+            return;
+        };
+        let key = hit_key(inst, prim);
+        if better(t, key, self.t[i], self.key[i]) {
+            self.t[i] = t;
+            self.key[i] = key;
+            self.hits[i] = Hit {
+                t,
+                instance: inst,
+                prim,
+                u,
+                v,
+            };
+            world.cull[i] = cull(t);
+        }
+    }
+}
+
+impl Leaf for ClosestInstances<'_> {
+    #[inline(always)]
+    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
+        let scene = self.scene;
+        let ii = scene.tlas.primitive_indices[p as usize];
+        let inst = &scene.instances[ii as usize];
+        let InstanceShape::Mesh(m) = inst.shape else {
+            for i in lanes(hit) {
+                let (o, d) = (world.origin(i), world.dir(i));
+                let h = intersect_instance(scene, inst, o, d, self.t[i]);
+                self.offer(i, ii, h, world);
+            }
+            return 0;
+        };
+        let blas = &scene.meshes[m as usize];
+        let mut local = Packet::default();
+        let mut bound = [0.0f32; LANES];
+        let mut dt = [0.0f32; LANES];
+        for i in lanes(hit) {
+            let (ol, dl, s) = transform_ray(&inst.to_local, world.origin(i), world.dir(i));
+            local.set(i, ol, dl, 0.0);
+            bound[i] = local_bound(self.t[i], s);
+            dt[i] = s;
+        }
+        let stack = &mut *self.stack;
+        let (t, prim, b1, b2, found) = if inst.filtered {
+            let f = ClosestTriangles::search(blas, &mut local, hit, &bound, stack, |h| {
+                counts(scene, inst, blas, h, false)
+            });
+            (f.t, f.prim, f.b1, f.b2, f.found)
+        } else {
+            let f = ClosestTriangles::search(blas, &mut local, hit, &bound, stack, |_| true);
+            (f.t, f.prim, f.b1, f.b2, f.found)
+        };
+        for i in lanes(found) {
+            self.offer(i, ii, Some((t[i] + dt[i], prim[i], b1[i], b2[i])), world);
+        }
+        0
+    }
+}
+
+/// The closest hits of rays `first..first + n` (`n <= 8`) as one packet.
+#[inline(always)]
+fn intersect_packet(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    first: usize,
+    n: usize,
+    stacks: &mut PacketStacks,
+) -> [Hit; LANES] {
+    let (mut world, active) = load(rays, first, n);
+    let mut best = ClosestInstances {
+        scene,
+        stack: &mut stacks.blas,
+        t: world.cull,
+        key: [0; LANES],
+        hits: [Hit::MISS; LANES],
+    };
+    for inst in scene.bounded_count..scene.instances.len() as u32 {
+        for i in lanes(active) {
+            let (o, d) = (world.origin(i), world.dir(i));
+            let h = intersect_instance(scene, &scene.instances[inst as usize], o, d, best.t[i]);
+            best.offer(i, inst, h, &mut world);
+        }
+    }
+    for i in lanes(active) {
+        world.cull[i] = cull(best.t[i]);
+    }
+    walk(&scene.tlas, &mut world, active, &mut stacks.tlas, &mut best);
+    best.hits
+}
+
+/// The instance layer of an any-hit packet.
+struct AnyInstance<'a> {
+    scene: &'a RenderScene,
+    stack: &'a mut Vec<Entry>,
+    t_max: F8,
+    blocked: u8,
+}
+
+impl Leaf for AnyInstance<'_> {
+    #[inline(always)]
+    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
+        let scene = self.scene;
+        let inst = &scene.instances[scene.tlas.primitive_indices[p as usize] as usize];
+        let InstanceShape::Mesh(m) = inst.shape else {
+            let mut done = 0;
+            for i in lanes(hit) {
+                let (o, d) = (world.origin(i), world.dir(i));
+                if occludes_instance(scene, inst, o, d, self.t_max[i]) {
+                    done |= 1 << i;
+                }
+            }
+            self.blocked |= done;
+            return done;
+        };
+        let blas = &scene.meshes[m as usize];
+        let mut local = Packet::default();
+        let mut tl = [0.0f32; LANES];
+        for i in lanes(hit) {
+            let (ol, dl, dt) = transform_ray(&inst.to_local, world.origin(i), world.dir(i));
+            local.set(i, ol, dl, 0.0);
+            tl[i] = self.t_max[i] - dt;
+        }
+        let stack = &mut *self.stack;
+        let done = if inst.filtered {
+            AnyTriangle::search(blas, &mut local, hit, tl, stack, |h| {
+                counts(scene, inst, blas, h, true)
+            })
+        } else {
+            AnyTriangle::search(blas, &mut local, hit, tl, stack, |_| true)
+        };
+        self.blocked |= done;
+        done
+    }
+}
+
+/// Which of rays `first..first + n` (`n <= 8`) are occluded, as a mask, as
+/// one packet.
+#[inline(always)]
+fn occluded_packet(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    first: usize,
+    n: usize,
+    stacks: &mut PacketStacks,
+) -> u8 {
+    let (mut world, valid) = load(rays, first, n);
+    let mut any = AnyInstance {
+        scene,
+        stack: &mut stacks.blas,
+        t_max: world.cull,
+        // A ray that cannot be traced delivers no light.
+        blocked: ((1u16 << n) - 1) as u8 & !valid,
+    };
+    for inst in &scene.instances[scene.bounded_count as usize..] {
+        for i in lanes(valid & !any.blocked) {
+            if occludes_instance(scene, inst, world.origin(i), world.dir(i), any.t_max[i]) {
+                any.blocked |= 1 << i;
+            }
+        }
+    }
+    let active = valid & !any.blocked;
+    walk(&scene.tlas, &mut world, active, &mut stacks.tlas, &mut any);
+    any.blocked
+}
+
+/// Whether rays `first..first + n` share a direction octant, so that they
+/// travel well together.
+#[inline(always)]
+fn coherent(rays: &RayBatch, first: usize, n: usize) -> bool {
+    let sign = |i: usize| {
+        (rays.dx[i].is_sign_negative() as u8)
+            | ((rays.dy[i].is_sign_negative() as u8) << 1)
+            | ((rays.dz[i].is_sign_negative() as u8) << 2)
+    };
+    let s = sign(first);
+    (first + 1..first + n).all(|i| sign(i) == s)
+}
+
+/// The closest hit of every ray of `rays[range]`, in order, through `out(i, hit)`:
+/// groups of eight whose directions share an octant go as packets, other
+/// rays one at a time. The hits are [`super::intersect`]'s, bit for bit.
+/// Dispatched at run time like it.
+#[inline]
+pub fn intersect_batch(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    out: impl FnMut(usize, Hit),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if super::simd_enabled() {
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        return unsafe { intersect_batch_avx2(scene, rays, range, stacks, out) };
+    }
+    intersect_batch_scalar(scene, rays, range, stacks, out)
+}
+
+/// [`intersect_batch`] built for AVX2 and FMA.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn intersect_batch_avx2(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    out: impl FnMut(usize, Hit),
+) {
+    intersect_batch_impl(scene, rays, range, stacks, out)
+}
+
+/// [`intersect_batch`] in the baseline build, whatever the CPU.
+pub fn intersect_batch_scalar(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    out: impl FnMut(usize, Hit),
+) {
+    intersect_batch_impl(scene, rays, range, stacks, out)
+}
+
+#[inline(always)]
+fn intersect_batch_impl(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    mut out: impl FnMut(usize, Hit),
+) {
+    for first in range.clone().step_by(LANES) {
+        let n = LANES.min(range.end - first);
+        if n > 1 && coherent(rays, first, n) {
+            let hits = intersect_packet(scene, rays, first, n, stacks);
+            for (i, h) in hits[..n].iter().enumerate() {
+                out(first + i, *h);
+            }
+        } else {
+            for i in first..first + n {
+                let (o, d) = (rays.origin(i), rays.direction(i));
+                out(i, intersect_impl(scene, o, d, rays.t_max[i]));
+            }
+        }
+    }
+}
+
+/// Whether each ray of `rays[range]` is occluded, in order, through
+/// `out(i, blocked)`; grouped and dispatched like [`intersect_batch`], and
+/// [`super::occluded`]'s answers, ray for ray.
+#[inline]
+pub fn occluded_batch(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    out: impl FnMut(usize, bool),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if super::simd_enabled() {
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        return unsafe { occluded_batch_avx2(scene, rays, range, stacks, out) };
+    }
+    occluded_batch_scalar(scene, rays, range, stacks, out)
+}
+
+/// [`occluded_batch`] built for AVX2 and FMA.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn occluded_batch_avx2(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    out: impl FnMut(usize, bool),
+) {
+    occluded_batch_impl(scene, rays, range, stacks, out)
+}
+
+/// [`occluded_batch`] in the baseline build, whatever the CPU.
+pub fn occluded_batch_scalar(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    out: impl FnMut(usize, bool),
+) {
+    occluded_batch_impl(scene, rays, range, stacks, out)
+}
+
+#[inline(always)]
+fn occluded_batch_impl(
+    scene: &RenderScene,
+    rays: &RayBatch,
+    range: Range<usize>,
+    stacks: &mut PacketStacks,
+    mut out: impl FnMut(usize, bool),
+) {
+    for first in range.clone().step_by(LANES) {
+        let n = LANES.min(range.end - first);
+        if n > 1 && coherent(rays, first, n) {
+            let blocked = occluded_packet(scene, rays, first, n, stacks);
+            for i in 0..n {
+                out(first + i, blocked & (1 << i) != 0);
+            }
+        } else {
+            for i in first..first + n {
+                let (o, d) = (rays.origin(i), rays.direction(i));
+                out(i, occluded_impl(scene, o, d, rays.t_max[i]));
+            }
+        }
+    }
+}
