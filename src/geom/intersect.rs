@@ -91,28 +91,67 @@ pub fn triangle(
     p2: Vec3A,
     t_max: f32,
 ) -> Option<TriangleHit> {
-    let mut p0t = p0 - o;
-    let mut p1t = p1 - o;
-    let mut p2t = p2 - o;
+    triangle_sheared(o, Shear::new(d), p0, p1, p2, t_max)
+}
 
-    let ad = d.abs();
-    let kz = if ad.x > ad.y {
-        if ad.x > ad.z { 0 } else { 2 }
-    } else if ad.y > ad.z {
-        1
-    } else {
-        2
-    };
+/// The per-ray part of [`triangle`]: the ray's dominant axis becomes z,
+/// and the shear that makes the ray `+z`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Shear {
+    /// The dominant axis (0, 1 or 2); x and y are the next two, cyclically.
+    pub kz: u32,
+    pub sx: f32,
+    pub sy: f32,
+    pub sz: f32,
+}
+
+impl Shear {
+    #[inline(always)]
+    pub fn new(d: Vec3A) -> Self {
+        let ad = d.abs();
+        let kz = if ad.x > ad.y {
+            if ad.x > ad.z { 0 } else { 2 }
+        } else if ad.y > ad.z {
+            1
+        } else {
+            2
+        };
+        let (kx, ky) = cyclic(kz);
+        let sz = 1.0 / d[kz];
+        Self {
+            kz: kz as u32,
+            sx: -d[kx] * sz,
+            sy: -d[ky] * sz,
+            sz,
+        }
+    }
+}
+
+/// The two axes after `kz`, cyclically.
+#[inline(always)]
+fn cyclic(kz: usize) -> (usize, usize) {
     let kx = if kz == 2 { 0 } else { kz + 1 };
     let ky = if kx == 2 { 0 } else { kx + 1 };
-    let dp = Vec3A::new(d[kx], d[ky], d[kz]);
-    p0t = Vec3A::new(p0t[kx], p0t[ky], p0t[kz]);
-    p1t = Vec3A::new(p1t[kx], p1t[ky], p1t[kz]);
-    p2t = Vec3A::new(p2t[kx], p2t[ky], p2t[kz]);
+    (kx, ky)
+}
 
-    let sz = 1.0 / dp.z;
-    let sx = -dp.x * sz;
-    let sy = -dp.y * sz;
+/// [`triangle`] for a ray whose [`Shear`] is already known.
+#[inline(always)]
+pub fn triangle_sheared(
+    o: Vec3A,
+    shear: Shear,
+    p0: Vec3A,
+    p1: Vec3A,
+    p2: Vec3A,
+    t_max: f32,
+) -> Option<TriangleHit> {
+    let (kz, (kx, ky)) = (shear.kz as usize, cyclic(shear.kz as usize));
+    let permute = |p: Vec3A| {
+        let p = p - o;
+        Vec3A::new(p[kx], p[ky], p[kz])
+    };
+    let (mut p0t, mut p1t, mut p2t) = (permute(p0), permute(p1), permute(p2));
+    let (sx, sy, sz) = (shear.sx, shear.sy, shear.sz);
     p0t.x += sx * p0t.z;
     p0t.y += sy * p0t.z;
     p1t.x += sx * p1t.z;
@@ -187,6 +226,180 @@ pub fn triangle(
         b1: e1 * inv_det,
         b2: e2 * inv_det,
     })
+}
+
+/// Eight rays in structure-of-arrays lanes, for [`triangle8`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Rays8 {
+    pub o: [[f32; 8]; 3],
+    pub d: [[f32; 8]; 3],
+    pub kz: [u32; 8],
+    pub sx: [f32; 8],
+    pub sy: [f32; 8],
+    pub sz: [f32; 8],
+}
+
+impl Rays8 {
+    /// Puts ray `o + t d` in lane `i`.
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, o: Vec3A, d: Vec3A) {
+        let s = Shear::new(d);
+        for a in 0..3 {
+            self.o[a][i] = o[a];
+            self.d[a][i] = d[a];
+        }
+        (self.kz[i], self.sx[i], self.sy[i], self.sz[i]) = (s.kz, s.sx, s.sy, s.sz);
+    }
+
+    #[inline(always)]
+    pub fn origin(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.o[0][i], self.o[1][i], self.o[2][i])
+    }
+
+    #[inline(always)]
+    pub fn dir(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.d[0][i], self.d[1][i], self.d[2][i])
+    }
+
+    #[inline(always)]
+    fn shear(&self, i: usize) -> Shear {
+        Shear {
+            kz: self.kz[i],
+            sx: self.sx[i],
+            sy: self.sy[i],
+            sz: self.sz[i],
+        }
+    }
+}
+
+/// [`triangle`]'s answers for one triangle and the `lanes` (a bit mask) of
+/// `rays`, lane `i` within `t_max[i]`: the lanes hit, and their hits.
+///
+/// Every lane runs [`triangle`]'s arithmetic, operation for operation, in
+/// a loop over the lanes that compiles to eight-wide instructions under the
+/// AVX2 + FMA dispatch; the rare lanes that take one of its slow paths (an
+/// edge function of exactly zero, a triangle through the origin's plane)
+/// are finished by [`triangle_sheared`] itself. So each lane's answer is
+/// [`triangle`]'s, bit for bit.
+#[inline(always)]
+pub fn triangle8(
+    rays: &Rays8,
+    lanes: u8,
+    p0: Vec3A,
+    p1: Vec3A,
+    p2: Vec3A,
+    t_max: &[f32; 8],
+) -> (u8, [TriangleHit; 8]) {
+    let mut hit = [0i32; 8];
+    let mut slow = [0i32; 8];
+    let (mut t, mut b0, mut b1, mut b2) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8], [0.0f32; 8]);
+    let sel = |c: bool, a: f32, b: f32| if c { a } else { b };
+    for i in 0..8 {
+        let k = rays.kz[i];
+        let (x0, x1) = (k == 0, k == 1);
+        // (v[kx], v[ky], v[kz]) of v = p - o.
+        let permute = |p: Vec3A| {
+            let v = [p.x - rays.o[0][i], p.y - rays.o[1][i], p.z - rays.o[2][i]];
+            (
+                sel(x0, v[1], sel(x1, v[2], v[0])),
+                sel(x0, v[2], sel(x1, v[0], v[1])),
+                sel(x0, v[0], sel(x1, v[1], v[2])),
+            )
+        };
+        let (mut ax, mut ay, mut az) = permute(p0);
+        let (mut bx, mut by, mut bz) = permute(p1);
+        let (mut cx, mut cy, mut cz) = permute(p2);
+        let (sx, sy, sz) = (rays.sx[i], rays.sy[i], rays.sz[i]);
+        ax += sx * az;
+        ay += sy * az;
+        bx += sx * bz;
+        by += sy * bz;
+        cx += sx * cz;
+        cy += sy * cz;
+        let e0 = difference_of_products(bx, cy, by, cx);
+        let e1 = difference_of_products(cx, ay, cy, ax);
+        let e2 = difference_of_products(ax, by, ay, bx);
+        let exact_zero = e0 == 0.0 || e1 == 0.0 || e2 == 0.0;
+        let outside = (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0);
+        let det = e0 + e1 + e2;
+        let degenerate = !(det.abs() > 0.0) || !(det.abs() < f32::INFINITY);
+        az *= sz;
+        bz *= sz;
+        cz *= sz;
+        let t_scaled = e0 * az + e1 * bz + e2 * cz;
+        let limit = t_max[i] * det;
+        let behind_or_far = (det < 0.0 && (t_scaled >= 0.0 || t_scaled < limit))
+            || (det > 0.0 && (t_scaled <= 0.0 || t_scaled > limit));
+        let inv_det = 1.0 / det;
+        let ti = t_scaled * inv_det;
+        let abs_max = |a: f32, b: f32| if a.abs() > b.abs() { a.abs() } else { b.abs() };
+        let max_zt = abs_max(abs_max(az, bz), cz);
+        let delta_z = gamma(3) * max_zt;
+        let min = |a: f32, b: f32| if a < b { a } else { b };
+        let min_zt = min(min(az, bz), cz);
+        // A NaN z also goes the slow way: the scalar test's `max` and
+        // `min` skip NaN where these would not.
+        let near_origin = !(min_zt > delta_z) || az.is_nan() || bz.is_nan() || cz.is_nan();
+        let rejected = outside || degenerate || behind_or_far;
+        let finite = ti.abs() < f32::INFINITY;
+        slow[i] = -((exact_zero || (!rejected && near_origin)) as i32);
+        hit[i] = -((!exact_zero && !rejected && !near_origin && finite) as i32);
+        t[i] = ti;
+        b0[i] = e0 * inv_det;
+        b1[i] = e1 * inv_det;
+        b2[i] = e2 * inv_det;
+    }
+    let slow = sign_mask(&slow) & lanes;
+    let mut found = sign_mask(&hit) & lanes & !slow;
+    let mut out = [TriangleHit {
+        t: 0.0,
+        b0: 0.0,
+        b1: 0.0,
+        b2: 0.0,
+    }; 8];
+    for i in 0..8 {
+        out[i] = TriangleHit {
+            t: t[i],
+            b0: b0[i],
+            b1: b1[i],
+            b2: b2[i],
+        };
+    }
+    let mut rest = slow;
+    while rest != 0 {
+        let i = rest.trailing_zeros() as usize;
+        rest &= rest - 1;
+        if let Some(h) = triangle_sheared(rays.origin(i), rays.shear(i), p0, p1, p2, t_max[i]) {
+            out[i] = h;
+            found |= 1 << i;
+        }
+    }
+    (found, out)
+}
+
+/// The lanes of `v` whose sign bit is set, as a bit mask.
+#[inline(always)]
+fn sign_mask(v: &[i32; 8]) -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_castsi128_ps, _mm_loadu_si128, _mm_movemask_ps};
+        // SAFETY: SSE2 is part of the x86-64 baseline, and both loads read
+        // four integers inside an eight-integer array.
+        unsafe {
+            let p = v.as_ptr().cast();
+            let lo = _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128(p)));
+            let hi = _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128(p.add(1))));
+            (lo | (hi << 4)) as u8
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut m = 0;
+        for (i, &x) in v.iter().enumerate() {
+            m |= ((x < 0) as u8) << i;
+        }
+        m
+    }
 }
 
 #[cfg(test)]
@@ -350,5 +563,112 @@ mod tests {
         assert!(triangle(o, d, z, x, nan, INF).is_none());
         assert!(triangle(o, vec3a(f32::NAN, 0.0, -1.0), z, x, Vec3A::Y, INF).is_none());
         assert!(triangle(o, Vec3A::ZERO, z, x, Vec3A::Y, INF).is_none());
+    }
+
+    /// [`triangle8`] built for AVX2 and FMA, as the packet kernels run it.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn triangle8_avx2(
+        rays: &Rays8,
+        lanes: u8,
+        p0: Vec3A,
+        p1: Vec3A,
+        p2: Vec3A,
+        t_max: &[f32; 8],
+    ) -> (u8, [TriangleHit; 8]) {
+        triangle8(rays, lanes, p0, p1, p2, t_max)
+    }
+
+    /// `triangle8` against `triangle`, lane by lane, bit for bit, on
+    /// packets built to reach every path: random rays and triangles of
+    /// mixed dominant axes, rays through integer-grid vertices and edges
+    /// (edge functions of exactly zero), triangles through the origin's
+    /// plane, degenerate and NaN triangles, and finite `t_max`.
+    #[test]
+    fn eight_lanes_agree_with_one_ray_bit_for_bit() {
+        let mut state = 0x9e37_79b9u32;
+        let mut next = move || {
+            state = crate::geom::sampling::hash(state);
+            state
+        };
+        let mut unit = move || next() as f32 / u32::MAX as f32 * 2.0 - 1.0;
+        let bits = |h: Option<TriangleHit>| {
+            h.map(|h| {
+                (
+                    h.t.to_bits(),
+                    h.b0.to_bits(),
+                    h.b1.to_bits(),
+                    h.b2.to_bits(),
+                )
+            })
+        };
+        let mut paths = [0usize; 4];
+        for case in 0..20_000 {
+            let kind = case % 5;
+            let v = |u: &mut dyn FnMut() -> f32| vec3a(u(), u(), u());
+            let (mut p0, mut p1, mut p2) = (v(&mut unit), v(&mut unit), v(&mut unit));
+            if kind == 1 {
+                // Integer grid: rays below aim at vertices and edges.
+                (p0, p1, p2) = (
+                    vec3a(0.0, 0.0, 0.0),
+                    vec3a(1.0, 0.0, 0.0),
+                    vec3a(0.0, 1.0, 0.0),
+                );
+            } else if kind == 2 {
+                (p1, p2) = (p0 + (p1 - p0) * 0.5, p0 + (p1 - p0) * 0.25);
+            } else if kind == 3 {
+                p2.y = f32::NAN;
+            }
+            let mut rays = Rays8::default();
+            let mut t_max = [INF; 8];
+            for (i, t) in t_max.iter_mut().enumerate() {
+                let o = match kind {
+                    1 => vec3a((next() % 3) as f32 * 0.5, (next() % 3) as f32 * 0.5, 2.0),
+                    // Origins on the triangle's plane region: the slow path.
+                    4 => p0 * 0.3 + p1 * 0.3 + p2 * 0.4 + v(&mut unit) * 1e-6,
+                    _ => v(&mut unit) * 3.0,
+                };
+                let d = if kind == 1 {
+                    vec3a(0.0, 0.0, -1.0)
+                } else {
+                    (p0 * 0.2 + p1 * 0.3 + p2 * 0.5 - o + v(&mut unit) * 0.5).normalize()
+                };
+                rays.set(i, o, d);
+                if next() % 4 == 0 {
+                    *t = unit().abs() * 4.0;
+                }
+            }
+            let lanes = (next() & 0xff) as u8 | 1;
+            let (found, hits) = triangle8(&rays, lanes, p0, p1, p2, &t_max);
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has AVX2 and FMA (checked just above).
+                let wide = unsafe { triangle8_avx2(&rays, lanes, p0, p1, p2, &t_max) };
+                assert_eq!(wide.0, found, "case {case}");
+                for (i, h) in hits.iter().enumerate() {
+                    if found & (1 << i) != 0 {
+                        assert_eq!(bits(Some(wide.1[i])), bits(Some(*h)), "case {case}");
+                    }
+                }
+            }
+            for i in 0..8 {
+                if lanes & (1 << i) == 0 {
+                    assert_eq!(found & (1 << i), 0);
+                    continue;
+                }
+                let single = triangle(rays.origin(i), rays.dir(i), p0, p1, p2, t_max[i]);
+                let packet = (found & (1 << i) != 0).then_some(hits[i]);
+                assert_eq!(bits(packet), bits(single), "case {case} lane {i}");
+                paths[kind.min(3)] += single.is_some() as usize;
+            }
+        }
+        // The hitting cases were reached (the NaN case never hits).
+        assert!(
+            paths[0] > 1000 && paths[1] > 1000 && paths[2] == 0,
+            "{paths:?}"
+        );
     }
 }

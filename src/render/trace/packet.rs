@@ -33,7 +33,7 @@ use super::{
     local_bound, occluded_impl, occludes_instance, valid_ray,
 };
 use crate::geom::float::gamma;
-use crate::geom::intersect;
+use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::transform_ray;
 use crate::render::rays::RayBatch;
 use crate::render::scene::{Blas, InstanceShape, RenderScene};
@@ -70,33 +70,54 @@ fn max(a: f32, b: f32) -> f32 {
 /// Eight rays prepared for box tests, as [`BoxRay`] prepares one.
 #[derive(Clone, Copy, Default)]
 struct Packet {
-    o: [F8; 3],
-    d: [F8; 3],
+    /// Origins, directions and triangle-test shears.
+    r: Rays8,
     inv: [F8; 3],
     /// Per lane, the far end of box culling.
     cull: F8,
+    /// Whether every active lane's `inv` has one sign per axis, and which
+    /// axes are negative: then each axis's entry plane is the same for all
+    /// lanes (see [`Packet::orient`]).
+    uniform: bool,
+    negative: [bool; 3],
 }
 
 impl Packet {
     #[inline(always)]
     fn set(&mut self, i: usize, o: Vec3A, d: Vec3A, cull: f32) {
-        let r = BoxRay::new(o, d, cull);
+        let b = BoxRay::new(o, d, cull);
+        self.r.set(i, o, d);
         for a in 0..3 {
-            self.o[a][i] = o[a];
-            self.d[a][i] = d[a];
-            self.inv[a][i] = r.inv_dir[a];
+            self.inv[a][i] = b.inv_dir[a];
         }
         self.cull[i] = cull;
     }
 
+    /// Records whether the `active` lanes share a direction octant (as
+    /// the box test sees it: by the sign of `inv`, where `-0.0` counts as
+    /// positive).
+    #[inline(always)]
+    fn orient(&mut self, active: u8) {
+        let lead = active.trailing_zeros() as usize % LANES;
+        self.uniform = true;
+        for a in 0..3 {
+            let neg = self.inv[a].map(|x| -x);
+            // The lanes with inv < 0 (inv is never zero or NaN).
+            let m = !le_mask(&neg, &[0.0; LANES]);
+            self.negative[a] = self.inv[a][lead] < 0.0;
+            let want = if self.negative[a] { active } else { 0 };
+            self.uniform &= m & active == want;
+        }
+    }
+
     #[inline(always)]
     fn origin(&self, i: usize) -> Vec3A {
-        Vec3A::new(self.o[0][i], self.o[1][i], self.o[2][i])
+        self.r.origin(i)
     }
 
     #[inline(always)]
     fn dir(&self, i: usize) -> Vec3A {
-        Vec3A::new(self.d[0][i], self.d[1][i], self.d[2][i])
+        self.r.dir(i)
     }
 }
 
@@ -117,45 +138,81 @@ pub struct PacketStacks {
     blas: Vec<Entry>,
 }
 
-/// The lanes whose ray hits child `c` of `node`, and where each enters it.
+/// A node's eight child boxes, decoded once per packet: per axis, each
+/// child's low and high plane.
 ///
-/// The same conservative test as [`super::node_hits`]: planes decoded as
-/// `p + q * extent` and widened outward by one rounding, the slab
-/// interval's far end widened by `1 + 2 gamma(3)`.
-#[inline(always)]
-fn child_lanes(node: &CwBvhNode, c: usize, ext: Vec3A, rays: &Packet, t_near: &mut F8) -> u8 {
-    const WIDEN_FAR: f32 = 1.0 + 2.0 * gamma(3);
-    const PLANE_ULP: f32 = f32::EPSILON;
-    let lo = |q: u8, p: f32, e: f32| {
-        let v = p + q as f32 * e;
-        v - v.abs() * PLANE_ULP
-    };
-    let hi = |q: u8, p: f32, e: f32| {
-        let v = p + q as f32 * e;
-        v + v.abs() * PLANE_ULP
-    };
-    let lo = [
-        lo(node.child_min_x[c], node.p.x, ext.x),
-        lo(node.child_min_y[c], node.p.y, ext.y),
-        lo(node.child_min_z[c], node.p.z, ext.z),
-    ];
-    let hi = [
-        hi(node.child_max_x[c], node.p.x, ext.x),
-        hi(node.child_max_y[c], node.p.y, ext.y),
-        hi(node.child_max_z[c], node.p.z, ext.z),
-    ];
-    let mut t_far = [0.0f32; LANES];
-    for i in 0..LANES {
-        let mut near = 0.0f32;
-        let mut far = f32::INFINITY;
+/// The same conservative planes as [`super::node_hits`] decodes per ray:
+/// `p + q * extent` (one rounding: `q * extent` is exact, the extent being
+/// a power of two), widened outward by one rounding.
+struct ChildBoxes {
+    lo: [F8; 3],
+    hi: [F8; 3],
+}
+
+impl ChildBoxes {
+    #[inline(always)]
+    fn decode(node: &CwBvhNode) -> Self {
+        const PLANE_ULP: f32 = f32::EPSILON;
+        let ext = node.compute_extent();
+        let mut b = Self {
+            lo: [[0.0; LANES]; 3],
+            hi: [[0.0; LANES]; 3],
+        };
+        let q = [
+            (&node.child_min_x, &node.child_max_x),
+            (&node.child_min_y, &node.child_max_y),
+            (&node.child_min_z, &node.child_max_z),
+        ];
         for a in 0..3 {
-            let t0 = (lo[a] - rays.o[a][i]) * rays.inv[a][i];
-            let t1 = (hi[a] - rays.o[a][i]) * rays.inv[a][i];
-            near = max(near, min(t0, t1));
-            far = min(far, max(t0, t1));
+            for c in 0..8 {
+                let lo = node.p[a] + q[a].0[c] as f32 * ext[a];
+                let hi = node.p[a] + q[a].1[c] as f32 * ext[a];
+                b.lo[a][c] = lo - lo.abs() * PLANE_ULP;
+                b.hi[a][c] = hi + hi.abs() * PLANE_ULP;
+            }
         }
-        t_near[i] = near;
-        t_far[i] = min(far * WIDEN_FAR, rays.cull[i]);
+        b
+    }
+}
+
+/// The lanes whose ray hits child `c` of `boxes`, and where each enters it;
+/// the slab interval's far end is widened by `1 + 2 gamma(3)`, as in
+/// [`super::node_hits`].
+#[inline(always)]
+fn child_lanes(boxes: &ChildBoxes, c: usize, rays: &Packet, t_near: &mut F8) -> u8 {
+    const WIDEN_FAR: f32 = 1.0 + 2.0 * gamma(3);
+    let mut t_far = [0.0f32; LANES];
+    if rays.uniform {
+        // Every lane enters through the same plane of each axis.
+        let mut near_plane = [0.0f32; 3];
+        let mut far_plane = [0.0f32; 3];
+        for a in 0..3 {
+            let (lo, hi) = (boxes.lo[a][c], boxes.hi[a][c]);
+            (near_plane[a], far_plane[a]) = if rays.negative[a] { (hi, lo) } else { (lo, hi) };
+        }
+        for i in 0..LANES {
+            let mut near = 0.0f32;
+            let mut far = f32::INFINITY;
+            for a in 0..3 {
+                near = max(near, (near_plane[a] - rays.r.o[a][i]) * rays.inv[a][i]);
+                far = min(far, (far_plane[a] - rays.r.o[a][i]) * rays.inv[a][i]);
+            }
+            t_near[i] = near;
+            t_far[i] = min(far * WIDEN_FAR, rays.cull[i]);
+        }
+    } else {
+        for i in 0..LANES {
+            let mut near = 0.0f32;
+            let mut far = f32::INFINITY;
+            for a in 0..3 {
+                let t0 = (boxes.lo[a][c] - rays.r.o[a][i]) * rays.inv[a][i];
+                let t1 = (boxes.hi[a][c] - rays.r.o[a][i]) * rays.inv[a][i];
+                near = max(near, min(t0, t1));
+                far = min(far, max(t0, t1));
+            }
+            t_near[i] = near;
+            t_far[i] = min(far * WIDEN_FAR, rays.cull[i]);
+        }
     }
     le_mask(t_near, &t_far)
 }
@@ -223,7 +280,7 @@ fn walk(
             continue;
         }
         let node = &bvh.nodes[e.node as usize];
-        let ext = node.compute_extent();
+        let boxes = ChildBoxes::decode(node);
         let mut inner = [(0.0f32, 0u32, 0u8); 8];
         let mut near = [[0.0f32; LANES]; 8];
         let mut n = 0;
@@ -231,7 +288,7 @@ fn walk(
             if node.child_meta[c] == 0 {
                 continue;
             }
-            let hit = child_lanes(node, c, ext, rays, &mut near[n]) & m & active;
+            let hit = child_lanes(&boxes, c, rays, &mut near[n]) & m & active;
             if hit == 0 {
                 continue;
             }
@@ -317,13 +374,13 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for ClosestTriangles<'_, A> {
     #[inline(always)]
     fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
         let [p0, p1, p2] = self.blas.triangles[prim as usize];
-        for i in lanes(hit) {
-            let (o, d) = (rays.origin(i), rays.dir(i));
-            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, rays.cull[i])
-                && better(h.t, prim, self.t[i], self.prim[i])
+        let (found, hits) = intersect::triangle8(&rays.r, hit, p0, p1, p2, &rays.cull);
+        for i in lanes(found) {
+            let h = hits[i];
+            if better(h.t, prim, self.t[i], self.prim[i])
                 && (self.accept)(TriangleHit {
                     prim,
-                    front: d.dot((p1 - p0).cross(p2 - p0)) <= 0.0,
+                    front: rays.dir(i).dot((p1 - p0).cross(p2 - p0)) <= 0.0,
                     b1: h.b1,
                     b2: h.b2,
                 })
@@ -377,16 +434,15 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
     fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
         let [p0, p1, p2] = self.blas.triangles[prim as usize];
         let mut done = 0;
-        for i in lanes(hit) {
-            let (o, d) = (rays.origin(i), rays.dir(i));
-            if let Some(h) = intersect::triangle(o, d, p0, p1, p2, self.t_max[i])
-                && (self.accept)(TriangleHit {
-                    prim,
-                    front: true,
-                    b1: h.b1,
-                    b2: h.b2,
-                })
-            {
+        let (found, hits) = intersect::triangle8(&rays.r, hit, p0, p1, p2, &self.t_max);
+        for i in lanes(found) {
+            let h = hits[i];
+            if (self.accept)(TriangleHit {
+                prim,
+                front: true,
+                b1: h.b1,
+                b2: h.b2,
+            }) {
                 done |= 1 << i;
             }
         }
@@ -408,6 +464,7 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
             active |= 1 << i;
         }
     }
+    p.orient(active);
     (p, active)
 }
 
@@ -470,6 +527,7 @@ impl Leaf for ClosestInstances<'_> {
             bound[i] = local_bound(self.t[i], s);
             dt[i] = s;
         }
+        local.orient(hit);
         let stack = &mut *self.stack;
         let (t, prim, b1, b2, found) = if inst.filtered {
             let f = ClosestTriangles::search(blas, &mut local, hit, &bound, stack, |h| {
@@ -550,6 +608,7 @@ impl Leaf for AnyInstance<'_> {
             local.set(i, ol, dl, 0.0);
             tl[i] = self.t_max[i] - dt;
         }
+        local.orient(hit);
         let stack = &mut *self.stack;
         let done = if inst.filtered {
             AnyTriangle::search(blas, &mut local, hit, tl, stack, |h| {
@@ -597,11 +656,9 @@ fn occluded_packet(
 /// travel well together.
 #[inline(always)]
 fn coherent(rays: &RayBatch, first: usize, n: usize) -> bool {
-    let sign = |i: usize| {
-        (rays.dx[i].is_sign_negative() as u8)
-            | ((rays.dy[i].is_sign_negative() as u8) << 1)
-            | ((rays.dz[i].is_sign_negative() as u8) << 2)
-    };
+    // As the box test sees it: `-0.0` is positive.
+    let neg = |x: f32| (x + 0.0).is_sign_negative() as u8;
+    let sign = |i: usize| neg(rays.dx[i]) | (neg(rays.dy[i]) << 1) | (neg(rays.dz[i]) << 2);
     let s = sign(first);
     (first + 1..first + n).all(|i| sign(i) == s)
 }
