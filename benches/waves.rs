@@ -1,7 +1,10 @@
 //! Throughput of each wave kind on its own, on frozen ray sets recorded from
 //! a real render of scenes/glass_floor.ron (camera, shadow, reflection and
-//! refraction rays); BVH build time per quality preset; and the wave loop
-//! against the recursive reference integrator on the same frame.
+//! refraction rays), traced as the waves trace them (`packet`: groups of
+//! eight as packets where they share an octant) and one ray at a time
+//! (`single`); BVH build time per quality preset; and the wave loop
+//! against the recursive reference integrator on the classic scene and on
+//! glass_floor.
 //!
 //! cargo bench --bench waves
 
@@ -15,6 +18,7 @@ use wavetrace::render::capture::capture_rays;
 use wavetrace::render::rays::RayBatch;
 use wavetrace::render::reference::render_recursive;
 use wavetrace::render::render_frame;
+use wavetrace::render::trace::packet::{PacketStacks, intersect_batch, occluded_batch};
 use wavetrace::render::trace::{intersect, occluded};
 use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::build_blas;
@@ -34,11 +38,21 @@ fn wave_kinds(c: &mut Criterion) {
     let rays = capture_rays(&rs, &scene.settings);
     let mut group = c.benchmark_group("wave_kind_glass_floor_320x240");
     group.sample_size(20);
-    let closest = |batch: &RayBatch| {
+    let single = |batch: &RayBatch| {
         (0..batch.len())
             .map(|i| intersect(&rs, batch.origin(i), batch.direction(i), batch.t_max[i]).t)
             .filter(|t| t.is_finite())
             .sum::<f32>()
+    };
+    let mut stacks = PacketStacks::default();
+    let mut packet = |batch: &RayBatch| {
+        let mut sum = 0.0f32;
+        intersect_batch(&rs, batch, 0..batch.len(), &mut stacks, |_, h| {
+            if h.t.is_finite() {
+                sum += h.t
+            }
+        });
+        sum
     };
     for (name, batch) in [
         ("camera", &rays.camera),
@@ -46,15 +60,23 @@ fn wave_kinds(c: &mut Criterion) {
         ("refraction", &rays.refraction),
     ] {
         group.throughput(Throughput::Elements(batch.len() as u64));
-        group.bench_function(name, |b| b.iter(|| closest(batch)));
+        group.bench_function(format!("{name}/single"), |b| b.iter(|| single(batch)));
+        group.bench_function(format!("{name}/packet"), |b| b.iter(|| packet(batch)));
     }
     let shadow = &rays.shadow;
     group.throughput(Throughput::Elements(shadow.len() as u64));
-    group.bench_function("shadow_any_hit", |b| {
+    group.bench_function("shadow_any_hit/single", |b| {
         b.iter(|| {
             (0..shadow.len())
                 .filter(|&i| occluded(&rs, shadow.origin(i), shadow.direction(i), shadow.t_max[i]))
                 .count()
+        })
+    });
+    group.bench_function("shadow_any_hit/packet", |b| {
+        b.iter(|| {
+            let mut n = 0;
+            occluded_batch(&rs, shadow, 0..shadow.len(), &mut stacks, |_, o| n += o as u32);
+            n
         })
     });
     group.finish();
@@ -74,22 +96,25 @@ fn bvh_build(c: &mut Criterion) {
 }
 
 fn waves_vs_recursive(c: &mut Criterion) {
-    let mut scene = wavetrace::load_scene(&scene_path("whitted.ron")).expect("shipped scene");
-    scene.settings.width = 320;
-    scene.settings.height = 240;
-    let rs = run_frame_systems(&mut scene).render;
-    let settings = scene.settings;
-    let (_, stats) = render_frame(&rs, &settings, &|_| {});
-    let mut group = c.benchmark_group("whitted_320x240_integrator");
-    group.sample_size(10);
-    group.throughput(Throughput::Elements(stats.rays_traced()));
-    group.bench_function("waves", |b| {
-        b.iter(|| render_frame(&rs, &settings, &|_| {}))
-    });
-    group.bench_function("recursive", |b| {
-        b.iter(|| render_recursive(&rs, &settings, &|_| {}))
-    });
-    group.finish();
+    for name in ["whitted", "glass_floor"] {
+        let mut scene =
+            wavetrace::load_scene(&scene_path(&format!("{name}.ron"))).expect("shipped scene");
+        scene.settings.width = 320;
+        scene.settings.height = 240;
+        let rs = run_frame_systems(&mut scene).render;
+        let settings = scene.settings;
+        let (_, stats) = render_frame(&rs, &settings, &|_| {});
+        let mut group = c.benchmark_group(format!("{name}_320x240_integrator"));
+        group.sample_size(10);
+        group.throughput(Throughput::Elements(stats.rays_traced()));
+        group.bench_function("waves", |b| {
+            b.iter(|| render_frame(&rs, &settings, &|_| {}))
+        });
+        group.bench_function("recursive", |b| {
+            b.iter(|| render_recursive(&rs, &settings, &|_| {}))
+        });
+        group.finish();
+    }
 }
 
 criterion_group!(benches, wave_kinds, bvh_build, waves_vs_recursive);
