@@ -75,7 +75,9 @@ fn wave_kinds(c: &mut Criterion) {
     group.bench_function("shadow_any_hit/packet", |b| {
         b.iter(|| {
             let mut n = 0;
-            occluded_batch(&rs, shadow, 0..shadow.len(), &mut stacks, |_, o| n += o as u32);
+            occluded_batch(&rs, shadow, 0..shadow.len(), &mut stacks, |_, o| {
+                n += o as u32
+            });
             n
         })
     });

@@ -52,6 +52,10 @@ pub struct BenchRaysArgs {
     /// Passes over the rays; the fastest is reported.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = parse_count)]
     pub passes: u32,
+    /// BVH build preset: fastest, very-fast, fast, medium, slow, very-slow
+    /// (default: render's default).
+    #[arg(long, value_parser = wavetrace::settings::BvhQuality::parse)]
+    pub bvh_quality: Option<wavetrace::settings::BvhQuality>,
 }
 
 /// What `render` and `animate` share: the quality, size and exposure

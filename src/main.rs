@@ -311,6 +311,9 @@ fn compare_images(args: CompareArgs) -> Result<(), Failure> {
 
 fn bench_rays(args: BenchRaysArgs) -> Result<(), Error> {
     let mut scene = wavetrace::bench_rays::mesh_scene(&args.mesh)?;
+    if let Some(q) = args.bvh_quality {
+        scene.settings.bvh_quality = q;
+    }
     let rays = wavetrace::bench_rays::read_rays(&args.rays)?;
     let pool = thread_pool(args.threads)?;
     let threads = pool.current_num_threads();
@@ -320,10 +323,11 @@ fn bench_rays(args: BenchRaysArgs) -> Result<(), Error> {
         wavetrace::bench_rays::Query::Any => "any",
     };
     stdout(&format!(
-        "mesh {}: {} triangles; BVH build {:.1} ms ({threads} threads, medium)\n{query}: {} rays, {} hits, {:.2} Mrays/s\n",
+        "mesh {}: {} triangles; BVH build {:.1} ms ({threads} threads, {})\n{query}: {} rays, {} hits, {:.2} Mrays/s\n",
         args.mesh.display(),
         r.triangles,
         r.build.as_secs_f64() * 1e3,
+        scene.settings.bvh_quality.name(),
         r.rays,
         r.hits,
         r.mrays_per_second()
