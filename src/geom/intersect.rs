@@ -48,6 +48,52 @@ pub fn sphere(o: Vec3A, d: Vec3A, radius: f32, t_max: f32) -> Option<f32> {
     (t > 0.0 && t < t_max).then_some(t as f32)
 }
 
+/// [`sphere`]'s answers for the `lanes` (a bit mask) of eight local rays
+/// in structure-of-arrays form (`o[axis][lane]`), lane `i` within
+/// `t_max[i]`: the lanes hit, and their `t`.
+///
+/// Every lane runs [`sphere`]'s f64 arithmetic, operation for operation
+/// (both roots computed and one selected where [`sphere`] branches), in a
+/// loop over the lanes that compiles to four-wide f64 instructions under
+/// the AVX2 + FMA dispatch; so each lane's answer is [`sphere`]'s, bit for
+/// bit.
+#[inline(always)]
+pub fn sphere8(
+    o: &[[f32; 8]; 3],
+    d: &[[f32; 8]; 3],
+    lanes: u8,
+    radius: f32,
+    t_max: &[f32; 8],
+) -> (u8, [f32; 8]) {
+    let r = radius as f64;
+    let mut hit = [0i32; 8];
+    let mut out = [0.0f32; 8];
+    for i in 0..8 {
+        let (ox, oy, oz) = (o[0][i] as f64, o[1][i] as f64, o[2][i] as f64);
+        let (dx, dy, dz) = (d[0][i] as f64, d[1][i] as f64, d[2][i] as f64);
+        let a = dx * dx + dy * dy + dz * dz;
+        let finite = |x: f64| x.abs() < f64::INFINITY;
+        let mut ok = a > 0.0 && finite(a) && finite(ox) && finite(oy) && finite(oz);
+        let b = -(ox * dx + oy * dy + oz * dz);
+        let s = b / a;
+        let (cx, cy, cz) = (ox + s * dx, oy + s * dy, oz + s * dz);
+        let disc = a * (r * r - (cx * cx + cy * cy + cz * cz));
+        ok &= disc >= 0.0;
+        let sq = disc.sqrt();
+        let q = if b >= 0.0 { b + sq } else { b - sq };
+        let c = (ox * ox + oy * oy + oz * oz) - r * r;
+        let from_centre = q == 0.0;
+        let t0 = if from_centre { (b - sq) / a } else { c / q };
+        let t1 = if from_centre { (b + sq) / a } else { q / a };
+        let (t0, t1) = if t0 > t1 { (t1, t0) } else { (t0, t1) };
+        let t = if t0 > 0.0 { t0 } else { t1 };
+        ok &= t > 0.0 && t < t_max[i] as f64;
+        hit[i] = -(ok as i32);
+        out[i] = t as f32;
+    }
+    (sign_mask(&hit) & lanes, out)
+}
+
 /// Rectangle `|x| <= hx, |z| <= hz` in the local plane `y = 0`.
 #[inline(always)]
 pub fn quad(o: Vec3A, d: Vec3A, hx: f32, hz: f32, t_max: f32) -> Option<f32> {
@@ -670,5 +716,83 @@ mod tests {
             paths[0] > 1000 && paths[1] > 1000 && paths[2] == 0,
             "{paths:?}"
         );
+    }
+
+    /// `sphere8` against `sphere`, lane by lane, bit for bit: rays from
+    /// outside, inside and the centre, tangent and missing rays, finite
+    /// `t_max`, non-unit directions, NaN and infinite input.
+    #[test]
+    fn sphere_eight_lanes_agree_with_one_ray_bit_for_bit() {
+        let mut state = 0x1234_5678u32;
+        let mut next = move || {
+            state = crate::geom::sampling::hash(state);
+            state
+        };
+        let mut unit = move || next() as f32 / u32::MAX as f32 * 2.0 - 1.0;
+        let mut hits = 0;
+        for case in 0..20_000 {
+            let radius = 0.1 + unit().abs() * 3.0;
+            let mut o = [[0.0f32; 8]; 3];
+            let mut d = [[0.0f32; 8]; 3];
+            let mut t_max = [INF; 8];
+            for i in 0..8 {
+                let k = (case + i) % 8;
+                let mut oi = vec3a(unit(), unit(), unit()) * [0.5, 2.0, 6.0, 100.0][k % 4] * radius;
+                let mut di = vec3a(unit(), unit(), unit()) * (0.01 + unit().abs() * 3.0);
+                match k {
+                    4 => oi = Vec3A::ZERO,
+                    5 => di = (vec3a(0.0, radius, 0.0) - oi) * 1.7,
+                    6 => t_max[i] = unit().abs() * 4.0 * radius,
+                    7 if case % 16 == 0 => oi.x = [f32::NAN, INF][case % 32 / 16],
+                    _ => {}
+                }
+                for a in 0..3 {
+                    o[a][i] = oi[a];
+                    d[a][i] = di[a];
+                }
+            }
+            let lanes = (next() & 0xff) as u8 | 1;
+            let (found, t) = sphere8(&o, &d, lanes, radius, &t_max);
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU has AVX2 and FMA (checked just above).
+                let wide = unsafe { sphere8_avx2(&o, &d, lanes, radius, &t_max) };
+                assert_eq!(wide.0, found, "case {case}");
+                for (i, ti) in t.iter().enumerate() {
+                    if found & (1 << i) != 0 {
+                        assert_eq!(wide.1[i].to_bits(), ti.to_bits(), "case {case}");
+                    }
+                }
+            }
+            for (i, ti) in t.iter().enumerate() {
+                let oi = vec3a(o[0][i], o[1][i], o[2][i]);
+                let di = vec3a(d[0][i], d[1][i], d[2][i]);
+                let single = sphere(oi, di, radius, t_max[i]).map(f32::to_bits);
+                let packet = (found & (1 << i) != 0).then_some(ti.to_bits());
+                if lanes & (1 << i) != 0 {
+                    assert_eq!(packet, single, "case {case} lane {i}");
+                    hits += single.is_some() as usize;
+                } else {
+                    assert_eq!(packet, None);
+                }
+            }
+        }
+        assert!(hits > 10_000, "{hits}");
+    }
+
+    /// [`sphere8`] built for AVX2 and FMA, as the packet kernels run it.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn sphere8_avx2(
+        o: &[[f32; 8]; 3],
+        d: &[[f32; 8]; 3],
+        lanes: u8,
+        radius: f32,
+        t_max: &[f32; 8],
+    ) -> (u8, [f32; 8]) {
+        sphere8(o, d, lanes, radius, t_max)
     }
 }

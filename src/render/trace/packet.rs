@@ -36,7 +36,7 @@ use crate::geom::float::gamma;
 use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::transform_ray;
 use crate::render::rays::RayBatch;
-use crate::render::scene::{Blas, InstanceShape, RenderScene};
+use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
 
 /// Rays per packet.
 pub const LANES: usize = 8;
@@ -468,6 +468,23 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
     (p, active)
 }
 
+/// The `lanes` of render-space packet `world` in `inst`'s local frame, as
+/// `transform_ray` moves each ray, and each lane's parameter shift.
+#[inline(always)]
+fn local_rays(inst: &Instance, world: &Packet, lanes_in: u8) -> (Rays8, F8) {
+    let mut local = Rays8::default();
+    let mut dt = [0.0f32; LANES];
+    for i in lanes(lanes_in) {
+        let (ol, dl, s) = transform_ray(&inst.to_local, world.origin(i), world.dir(i));
+        for a in 0..3 {
+            local.o[a][i] = ol[a];
+            local.d[a][i] = dl[a];
+        }
+        dt[i] = s;
+    }
+    (local, dt)
+}
+
 /// The instance layer of a closest-hit packet: each lane's best hit so
 /// far, ranked as `super::Best` ranks one ray's.
 struct ClosestInstances<'a> {
@@ -509,13 +526,25 @@ impl Leaf for ClosestInstances<'_> {
         let scene = self.scene;
         let ii = scene.tlas.primitive_indices[p as usize];
         let inst = &scene.instances[ii as usize];
-        let InstanceShape::Mesh(m) = inst.shape else {
-            for i in lanes(hit) {
-                let (o, d) = (world.origin(i), world.dir(i));
-                let h = intersect_instance(scene, inst, o, d, self.t[i]);
-                self.offer(i, ii, h, world);
+        let m = match inst.shape {
+            InstanceShape::Mesh(m) => m,
+            InstanceShape::Sphere { radius } => {
+                let (local, dt) = local_rays(inst, world, hit);
+                let bound = std::array::from_fn(|i| local_bound(self.t[i], dt[i]));
+                let (found, t) = intersect::sphere8(&local.o, &local.d, hit, radius, &bound);
+                for i in lanes(found) {
+                    self.offer(i, ii, Some((t[i] + dt[i], 0, 0.0, 0.0)), world);
+                }
+                return 0;
             }
-            return 0;
+            _ => {
+                for i in lanes(hit) {
+                    let (o, d) = (world.origin(i), world.dir(i));
+                    let h = intersect_instance(scene, inst, o, d, self.t[i]);
+                    self.offer(i, ii, h, world);
+                }
+                return 0;
+            }
         };
         let blas = &scene.meshes[m as usize];
         let mut local = Packet::default();
@@ -589,16 +618,32 @@ impl Leaf for AnyInstance<'_> {
     fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
         let scene = self.scene;
         let inst = &scene.instances[scene.tlas.primitive_indices[p as usize] as usize];
-        let InstanceShape::Mesh(m) = inst.shape else {
-            let mut done = 0;
-            for i in lanes(hit) {
-                let (o, d) = (world.origin(i), world.dir(i));
-                if occludes_instance(scene, inst, o, d, self.t_max[i]) {
-                    done |= 1 << i;
+        let m = match inst.shape {
+            InstanceShape::Mesh(m) => m,
+            InstanceShape::Sphere { radius } => {
+                let (local, dt) = local_rays(inst, world, hit);
+                let bound = std::array::from_fn(|i| local_bound(self.t_max[i], dt[i]));
+                let (found, t) = intersect::sphere8(&local.o, &local.d, hit, radius, &bound);
+                let mut done = 0;
+                for i in lanes(found) {
+                    if t[i] + dt[i] < self.t_max[i] {
+                        done |= 1 << i;
+                    }
                 }
+                self.blocked |= done;
+                return done;
             }
-            self.blocked |= done;
-            return done;
+            _ => {
+                let mut done = 0;
+                for i in lanes(hit) {
+                    let (o, d) = (world.origin(i), world.dir(i));
+                    if occludes_instance(scene, inst, o, d, self.t_max[i]) {
+                        done |= 1 << i;
+                    }
+                }
+                self.blocked |= done;
+                return done;
+            }
         };
         let blas = &scene.meshes[m as usize];
         let mut local = Packet::default();
