@@ -1,8 +1,10 @@
 //! Ray throughput on the shared benchmark data of `../shared/peers/perf`
 //! (built by its `setup.sh` into `$WAVETRACE_PERF`, default
-//! `~/.cache/wavetrace-perf`): the 940,544-triangle bunny and an evenly
-//! strided eighth of each ray set (every 8th ray: the primary set's
-//! image rows all take part), traced as `wavetrace bench-rays` traces them.
+//! `~/.cache/wavetrace-perf`): the 940,544-triangle bunny and an eighth of
+//! each ray set (eight runs of consecutive rays spread evenly over the set:
+//! consecutive, so that neighbouring rays still travel together as packets
+//! as they do in the full set; spread, so that every part of the image
+//! takes part), traced as `wavetrace bench-rays` traces them.
 //! Without the data it measures nothing and says so.
 //!
 //! cargo bench --bench rays
@@ -42,8 +44,11 @@ fn rays(c: &mut Criterion) {
     ] {
         let all = read_rays(&root.join(format!("rays/bunny_l4_{set}.f32"))).expect("a ray set");
         let mut batch = RayBatch::with_capacity(all.len() / 8 + 1);
-        for i in (0..all.len()).step_by(8) {
-            batch.push(all.origin(i), all.direction(i), all.t_max[i]);
+        let run = all.len() / 64;
+        for start in (0..8).map(|k| k * all.len() / 8) {
+            for i in start..start + run {
+                batch.push(all.origin(i), all.direction(i), all.t_max[i]);
+            }
         }
         group.throughput(Throughput::Elements(batch.len() as u64));
         group.bench_function(name, |b| b.iter(|| trace_all(&rs, &batch, query)));
