@@ -611,6 +611,21 @@ mod tests {
         assert!(triangle(o, Vec3A::ZERO, z, x, Vec3A::Y, INF).is_none());
     }
 
+    /// A deterministic stream of test inputs (hashes of a running state).
+    struct Stream(u32);
+
+    impl Stream {
+        fn next(&mut self) -> u32 {
+            self.0 = crate::geom::sampling::hash(self.0);
+            self.0
+        }
+
+        /// Uniform in [-1, 1].
+        fn unit(&mut self) -> f32 {
+            self.next() as f32 / u32::MAX as f32 * 2.0 - 1.0
+        }
+    }
+
     /// [`triangle8`] built for AVX2 and FMA, as the packet kernels run it.
     ///
     /// # Safety
@@ -635,12 +650,7 @@ mod tests {
     /// plane, degenerate and NaN triangles, and finite `t_max`.
     #[test]
     fn eight_lanes_agree_with_one_ray_bit_for_bit() {
-        let mut state = 0x9e37_79b9u32;
-        let mut next = move || {
-            state = crate::geom::sampling::hash(state);
-            state
-        };
-        let mut unit = move || next() as f32 / u32::MAX as f32 * 2.0 - 1.0;
+        let mut rng = Stream(0x9e37_79b9);
         let bits = |h: Option<TriangleHit>| {
             h.map(|h| {
                 (
@@ -654,8 +664,8 @@ mod tests {
         let mut paths = [0usize; 4];
         for case in 0..20_000 {
             let kind = case % 5;
-            let v = |u: &mut dyn FnMut() -> f32| vec3a(u(), u(), u());
-            let (mut p0, mut p1, mut p2) = (v(&mut unit), v(&mut unit), v(&mut unit));
+            let v = |r: &mut Stream| vec3a(r.unit(), r.unit(), r.unit());
+            let (mut p0, mut p1, mut p2) = (v(&mut rng), v(&mut rng), v(&mut rng));
             if kind == 1 {
                 // Integer grid: rays below aim at vertices and edges.
                 (p0, p1, p2) = (
@@ -672,22 +682,26 @@ mod tests {
             let mut t_max = [INF; 8];
             for (i, t) in t_max.iter_mut().enumerate() {
                 let o = match kind {
-                    1 => vec3a((next() % 3) as f32 * 0.5, (next() % 3) as f32 * 0.5, 2.0),
+                    1 => vec3a(
+                        (rng.next() % 3) as f32 * 0.5,
+                        (rng.next() % 3) as f32 * 0.5,
+                        2.0,
+                    ),
                     // Origins on the triangle's plane region: the slow path.
-                    4 => p0 * 0.3 + p1 * 0.3 + p2 * 0.4 + v(&mut unit) * 1e-6,
-                    _ => v(&mut unit) * 3.0,
+                    4 => p0 * 0.3 + p1 * 0.3 + p2 * 0.4 + v(&mut rng) * 1e-6,
+                    _ => v(&mut rng) * 3.0,
                 };
                 let d = if kind == 1 {
                     vec3a(0.0, 0.0, -1.0)
                 } else {
-                    (p0 * 0.2 + p1 * 0.3 + p2 * 0.5 - o + v(&mut unit) * 0.5).normalize()
+                    (p0 * 0.2 + p1 * 0.3 + p2 * 0.5 - o + v(&mut rng) * 0.5).normalize()
                 };
                 rays.set(i, o, d);
-                if next() % 4 == 0 {
-                    *t = unit().abs() * 4.0;
+                if rng.next().is_multiple_of(4) {
+                    *t = rng.unit().abs() * 4.0;
                 }
             }
-            let lanes = (next() & 0xff) as u8 | 1;
+            let lanes = (rng.next() & 0xff) as u8 | 1;
             let (found, hits) = triangle8(&rays, lanes, p0, p1, p2, &t_max);
             #[cfg(target_arch = "x86_64")]
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -723,26 +737,24 @@ mod tests {
     /// `t_max`, non-unit directions, NaN and infinite input.
     #[test]
     fn sphere_eight_lanes_agree_with_one_ray_bit_for_bit() {
-        let mut state = 0x1234_5678u32;
-        let mut next = move || {
-            state = crate::geom::sampling::hash(state);
-            state
-        };
-        let mut unit = move || next() as f32 / u32::MAX as f32 * 2.0 - 1.0;
+        let mut rng = Stream(0x1234_5678);
         let mut hits = 0;
         for case in 0..20_000 {
-            let radius = 0.1 + unit().abs() * 3.0;
+            let radius = 0.1 + rng.unit().abs() * 3.0;
             let mut o = [[0.0f32; 8]; 3];
             let mut d = [[0.0f32; 8]; 3];
             let mut t_max = [INF; 8];
             for i in 0..8 {
                 let k = (case + i) % 8;
-                let mut oi = vec3a(unit(), unit(), unit()) * [0.5, 2.0, 6.0, 100.0][k % 4] * radius;
-                let mut di = vec3a(unit(), unit(), unit()) * (0.01 + unit().abs() * 3.0);
+                let mut oi = vec3a(rng.unit(), rng.unit(), rng.unit())
+                    * [0.5, 2.0, 6.0, 100.0][k % 4]
+                    * radius;
+                let mut di =
+                    vec3a(rng.unit(), rng.unit(), rng.unit()) * (0.01 + rng.unit().abs() * 3.0);
                 match k {
                     4 => oi = Vec3A::ZERO,
                     5 => di = (vec3a(0.0, radius, 0.0) - oi) * 1.7,
-                    6 => t_max[i] = unit().abs() * 4.0 * radius,
+                    6 => t_max[i] = rng.unit().abs() * 4.0 * radius,
                     7 if case % 16 == 0 => oi.x = [f32::NAN, INF][case % 32 / 16],
                     _ => {}
                 }
@@ -751,7 +763,7 @@ mod tests {
                     d[a][i] = di[a];
                 }
             }
-            let lanes = (next() & 0xff) as u8 | 1;
+            let lanes = (rng.next() & 0xff) as u8 | 1;
             let (found, t) = sphere8(&o, &d, lanes, radius, &t_max);
             #[cfg(target_arch = "x86_64")]
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {

@@ -708,6 +708,17 @@ fn coherent(rays: &RayBatch, first: usize, n: usize) -> bool {
     (first + 1..first + n).all(|i| sign(i) == s)
 }
 
+/// `rays[range]` in groups of eight consecutive rays (fewer at the end):
+/// `(first, n, packet)`, `packet` where the group is worth tracing as one
+/// (more than one ray, one octant).
+#[inline(always)]
+fn groups(rays: &RayBatch, range: Range<usize>) -> impl Iterator<Item = (usize, usize, bool)> + '_ {
+    range.clone().step_by(LANES).map(move |first| {
+        let n = LANES.min(range.end - first);
+        (first, n, n > 1 && coherent(rays, first, n))
+    })
+}
+
 /// The closest hit of every ray of `rays[range]`, in order, through `out(i, hit)`:
 /// groups of eight whose directions share an octant go as packets, other
 /// rays one at a time. The hits are [`super::intersect`]'s, bit for bit.
@@ -763,9 +774,8 @@ fn intersect_batch_impl(
     stacks: &mut PacketStacks,
     mut out: impl FnMut(usize, Hit),
 ) {
-    for first in range.clone().step_by(LANES) {
-        let n = LANES.min(range.end - first);
-        if n > 1 && coherent(rays, first, n) {
+    for (first, n, packet) in groups(rays, range) {
+        if packet {
             let hits = intersect_packet(scene, rays, first, n, stacks);
             for (i, h) in hits[..n].iter().enumerate() {
                 out(first + i, *h);
@@ -833,9 +843,8 @@ fn occluded_batch_impl(
     stacks: &mut PacketStacks,
     mut out: impl FnMut(usize, bool),
 ) {
-    for first in range.clone().step_by(LANES) {
-        let n = LANES.min(range.end - first);
-        if n > 1 && coherent(rays, first, n) {
+    for (first, n, packet) in groups(rays, range) {
+        if packet {
             let blocked = occluded_packet(scene, rays, first, n, stacks);
             for i in 0..n {
                 out(first + i, blocked & (1 << i) != 0);
