@@ -10,6 +10,45 @@
 //! that culls boxes or rejects a primitive early is loose enough never to
 //! drop a hit that ties the best so far (see [`cull`], [`local_bound`]).
 
+/// Defines a kernel three times over one `#[inline(always)]` body `$imp`:
+/// `$name`, which runs the build for AVX2 and FMA where the CPU has them
+/// ([`simd_enabled`]) and the baseline build elsewhere; `$avx2`, that build
+/// for AVX2 and FMA; and `$scalar`, the baseline build, whatever the CPU
+/// (public, so tests can hold the two builds to the same answers).
+macro_rules! dispatched {
+    (
+        $(#[$doc:meta])*
+        pub fn $name:ident / $avx2:ident / $scalar:ident
+            ($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $imp:path
+    ) => {
+        $(#[$doc])*
+        #[inline]
+        pub fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[cfg(target_arch = "x86_64")]
+            if $crate::render::trace::simd_enabled() {
+                // SAFETY: the CPU has AVX2 and FMA (checked just above).
+                return unsafe { $avx2($($arg),*) };
+            }
+            $scalar($($arg),*)
+        }
+
+        #[doc = concat!("[`", stringify!($name), "`] built for AVX2 and FMA.")]
+        ///
+        /// # Safety
+        /// The CPU must support AVX2 and FMA.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn $avx2($($arg: $ty),*) $(-> $ret)? {
+            $imp($($arg),*)
+        }
+
+        #[doc = concat!("[`", stringify!($name), "`] in the baseline build, whatever the CPU.")]
+        pub fn $scalar($($arg: $ty),*) $(-> $ret)? {
+            $imp($($arg),*)
+        }
+    };
+}
+
 pub mod packet;
 
 use glam::{UVec2, Vec3A, Vec4};
@@ -400,37 +439,17 @@ pub fn simd_enabled() -> bool {
     false
 }
 
-/// The closest hit along `o + t d`, `0 < t < t_max`.
-///
-/// Runs the kernels compiled for AVX2 and FMA where the CPU has them (one
-/// binary: chosen at run time), else the baseline build. Both compute the
-/// same correctly rounded operations (`mul_add` is one fused rounding in
-/// both, an instruction in one and a libm call in the other; nothing is
-/// contracted), so they give the same hit, bit for bit; `tests/robustness.rs`
-/// checks it on the stress suite.
-#[inline]
-pub fn intersect(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
-    #[cfg(target_arch = "x86_64")]
-    if simd_enabled() {
-        // SAFETY: the CPU has AVX2 and FMA (checked just above).
-        return unsafe { intersect_avx2(scene, o, d, t_max) };
-    }
-    intersect_scalar(scene, o, d, t_max)
-}
-
-/// [`intersect`] built for AVX2 and FMA.
-///
-/// # Safety
-/// The CPU must support AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn intersect_avx2(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
-    intersect_impl(scene, o, d, t_max)
-}
-
-/// [`intersect`] in the baseline build, whatever the CPU.
-pub fn intersect_scalar(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
-    intersect_impl(scene, o, d, t_max)
+dispatched! {
+    /// The closest hit along `o + t d`, `0 < t < t_max`.
+    ///
+    /// Runs the kernels compiled for AVX2 and FMA where the CPU has them (one
+    /// binary: chosen at run time), else the baseline build. Both compute the
+    /// same correctly rounded operations (`mul_add` is one fused rounding in
+    /// both, an instruction in one and a libm call in the other; nothing is
+    /// contracted), so they give the same hit, bit for bit; `tests/robustness.rs`
+    /// checks it on the stress suite.
+    pub fn intersect / intersect_avx2 / intersect_scalar
+        (scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit => intersect_impl
 }
 
 #[inline(always)]
@@ -508,31 +527,11 @@ impl Best {
     }
 }
 
-/// Whether anything blocks `o + t d` for `0 < t < t_max` (an any-hit
-/// query), dispatched like [`intersect`].
-#[inline]
-pub fn occluded(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if simd_enabled() {
-        // SAFETY: the CPU has AVX2 and FMA (checked just above).
-        return unsafe { occluded_avx2(scene, o, d, t_max) };
-    }
-    occluded_scalar(scene, o, d, t_max)
-}
-
-/// [`occluded`] built for AVX2 and FMA.
-///
-/// # Safety
-/// The CPU must support AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn occluded_avx2(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
-    occluded_impl(scene, o, d, t_max)
-}
-
-/// [`occluded`] in the baseline build, whatever the CPU.
-pub fn occluded_scalar(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
-    occluded_impl(scene, o, d, t_max)
+dispatched! {
+    /// Whether anything blocks `o + t d` for `0 < t < t_max` (an any-hit
+    /// query), dispatched like [`intersect`].
+    pub fn occluded / occluded_avx2 / occluded_scalar
+        (scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool => occluded_impl
 }
 
 #[inline(always)]

@@ -719,51 +719,18 @@ fn groups(rays: &RayBatch, range: Range<usize>) -> impl Iterator<Item = (usize, 
     })
 }
 
-/// The closest hit of every ray of `rays[range]`, in order, through `out(i, hit)`:
-/// groups of eight whose directions share an octant go as packets, other
-/// rays one at a time. The hits are [`super::intersect`]'s, bit for bit.
-/// Dispatched at run time like it.
-#[inline]
-pub fn intersect_batch(
-    scene: &RenderScene,
-    rays: &RayBatch,
-    range: Range<usize>,
-    stacks: &mut PacketStacks,
-    out: impl FnMut(usize, Hit),
-) {
-    #[cfg(target_arch = "x86_64")]
-    if super::simd_enabled() {
-        // SAFETY: the CPU has AVX2 and FMA (checked just above).
-        return unsafe { intersect_batch_avx2(scene, rays, range, stacks, out) };
-    }
-    intersect_batch_scalar(scene, rays, range, stacks, out)
-}
-
-/// [`intersect_batch`] built for AVX2 and FMA.
-///
-/// # Safety
-/// The CPU must support AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn intersect_batch_avx2(
-    scene: &RenderScene,
-    rays: &RayBatch,
-    range: Range<usize>,
-    stacks: &mut PacketStacks,
-    out: impl FnMut(usize, Hit),
-) {
-    intersect_batch_impl(scene, rays, range, stacks, out)
-}
-
-/// [`intersect_batch`] in the baseline build, whatever the CPU.
-pub fn intersect_batch_scalar(
-    scene: &RenderScene,
-    rays: &RayBatch,
-    range: Range<usize>,
-    stacks: &mut PacketStacks,
-    out: impl FnMut(usize, Hit),
-) {
-    intersect_batch_impl(scene, rays, range, stacks, out)
+dispatched! {
+    /// The closest hit of every ray of `rays[range]`, in order, through `out(i, hit)`:
+    /// groups of eight whose directions share an octant go as packets, other
+    /// rays one at a time. The hits are [`super::intersect`]'s, bit for bit.
+    /// Dispatched at run time like it.
+    pub fn intersect_batch / intersect_batch_avx2 / intersect_batch_scalar(
+        scene: &RenderScene,
+        rays: &RayBatch,
+        range: Range<usize>,
+        stacks: &mut PacketStacks,
+        out: impl FnMut(usize, Hit),
+    ) => intersect_batch_impl
 }
 
 #[inline(always)]
@@ -789,50 +756,17 @@ fn intersect_batch_impl(
     }
 }
 
-/// Whether each ray of `rays[range]` is occluded, in order, through
-/// `out(i, blocked)`; grouped and dispatched like [`intersect_batch`], and
-/// [`super::occluded`]'s answers, ray for ray.
-#[inline]
-pub fn occluded_batch(
-    scene: &RenderScene,
-    rays: &RayBatch,
-    range: Range<usize>,
-    stacks: &mut PacketStacks,
-    out: impl FnMut(usize, bool),
-) {
-    #[cfg(target_arch = "x86_64")]
-    if super::simd_enabled() {
-        // SAFETY: the CPU has AVX2 and FMA (checked just above).
-        return unsafe { occluded_batch_avx2(scene, rays, range, stacks, out) };
-    }
-    occluded_batch_scalar(scene, rays, range, stacks, out)
-}
-
-/// [`occluded_batch`] built for AVX2 and FMA.
-///
-/// # Safety
-/// The CPU must support AVX2 and FMA.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn occluded_batch_avx2(
-    scene: &RenderScene,
-    rays: &RayBatch,
-    range: Range<usize>,
-    stacks: &mut PacketStacks,
-    out: impl FnMut(usize, bool),
-) {
-    occluded_batch_impl(scene, rays, range, stacks, out)
-}
-
-/// [`occluded_batch`] in the baseline build, whatever the CPU.
-pub fn occluded_batch_scalar(
-    scene: &RenderScene,
-    rays: &RayBatch,
-    range: Range<usize>,
-    stacks: &mut PacketStacks,
-    out: impl FnMut(usize, bool),
-) {
-    occluded_batch_impl(scene, rays, range, stacks, out)
+dispatched! {
+    /// Whether each ray of `rays[range]` is occluded, in order, through
+    /// `out(i, blocked)`; grouped and dispatched like [`intersect_batch`], and
+    /// [`super::occluded`]'s answers, ray for ray.
+    pub fn occluded_batch / occluded_batch_avx2 / occluded_batch_scalar(
+        scene: &RenderScene,
+        rays: &RayBatch,
+        range: Range<usize>,
+        stacks: &mut PacketStacks,
+        out: impl FnMut(usize, bool),
+    ) => occluded_batch_impl
 }
 
 #[inline(always)]
