@@ -9,16 +9,17 @@ use std::sync::Arc;
 
 use glam::{Affine3A, DVec3, Mat3A, Vec2, Vec3, Vec3A, Vec4};
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::CwBvh;
 
 pub use crate::light::RenderLight;
 use crate::material::Material;
+/// The BVH layout the kernels walk, built by the systems from obvhs' CWBVH.
+pub use crate::render::trace::node::Bvh8;
 
 /// A mesh's bottom-level acceleration structure, built once per mesh and
 /// shared by every instance of it.
 #[derive(Debug)]
 pub struct Blas {
-    pub bvh: CwBvh,
+    pub bvh: Bvh8,
     /// Triangle vertices in BVH primitive order (local space).
     pub triangles: Vec<[Vec3A; 3]>,
     /// Vertex normals in the same order, when the mesh has them.
@@ -83,7 +84,7 @@ pub struct RenderScene {
     pub instances: Vec<Instance>,
     /// How many of `instances` the TLAS holds.
     pub bounded_count: u32,
-    pub tlas: CwBvh,
+    pub tlas: Bvh8,
     pub meshes: Vec<Arc<Blas>>,
     pub materials: Vec<Material>,
     /// Per instance slot: an index into `materials`.

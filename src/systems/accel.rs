@@ -9,12 +9,11 @@ use glam::{DAffine3, DVec3, Vec3A};
 use hecs::{Entity, World};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
-use crate::render::scene::Blas;
+use crate::render::scene::{Blas, Bvh8};
 use crate::scene::components::{GlobalTransform, MeshGeometry, Shape};
 
 /// The cached BLAS of a mesh entity.
@@ -46,7 +45,7 @@ impl AccelStats {
 
 /// The frame's TLAS and the instance order it was built over.
 pub struct AccelFrame {
-    pub tlas: CwBvh,
+    pub tlas: Bvh8,
     /// Entities in TLAS primitive order.
     pub bounded: Vec<Entity>,
     /// Infinite planes: tested by every ray, outside the TLAS.
@@ -113,7 +112,7 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
         bounds.extend((*p).into());
     }
     Blas {
-        bvh,
+        bvh: Bvh8::new(bvh),
         triangles,
         normals,
         uvs,
@@ -321,9 +320,9 @@ pub fn sync_accel(world: &mut World, origin: DVec3, params: BvhBuildParams) -> A
     unbounded.sort_by_key(|e| e.to_bits());
 
     let tlas = if boxes.is_empty() {
-        CwBvh::default()
+        Bvh8::default()
     } else {
-        build_cwbvh(&boxes, params, &mut Duration::default())
+        Bvh8::new(build_cwbvh(&boxes, params, &mut Duration::default()))
     };
     stats.tlas_instances = bounded.len() as u32;
     stats.tlas_time = start.elapsed();

@@ -49,15 +49,14 @@ macro_rules! dispatched {
     };
 }
 
+pub mod node;
 pub mod packet;
 
-use glam::{UVec2, Vec3A, Vec4};
-use obvhs::cwbvh::node::{CwBvhNode, extract_byte64};
+use glam::{UVec2, Vec3A};
 use obvhs::traverse;
 
 use super::scene::{Blas, Instance, InstanceShape, RenderScene};
 use super::surface::{alpha, triangle_attributes};
-use crate::geom::float::gamma;
 use crate::geom::intersect;
 use crate::geom::offset::transform_ray;
 use crate::material::AlphaMode;
@@ -102,110 +101,32 @@ fn valid_ray(o: Vec3A, d: Vec3A) -> bool {
 /// wrong place), starts every slab at an absolute `t = 1e-4` (so geometry
 /// closer than that is missed, whatever the scene's scale), orders slabs by
 /// `d < 0` while inverting `-0.0` to `-inf`, and does not widen the slab
-/// interval for rounding. [`node_hits`] fixes all four.
+/// interval for rounding. [`node::Node8::children_hit`] fixes all four, and
+/// keeps a box whose face plane an axis-parallel ray lies in.
 #[derive(Clone, Copy, Debug)]
 pub struct BoxRay {
     pub origin: Vec3A,
-    /// `1 / d`, clamped to `+-1e30`: finite, so no `0 * inf` NaN can arise.
+    /// `1 / d`. A zero component (made `+0.0`) gives `+inf`, so that axis's
+    /// slab is all or nothing: `(plane - o) * inf` is `-inf` or `+inf`, or
+    /// NaN for a ray lying in the plane, which the slab test ignores (see
+    /// [`node::min`]), the face counting as part of the box.
     pub inv_dir: Vec3A,
     /// Direction with `-0.0` made `+0.0`, for the traversal order.
     pub dir: Vec3A,
     pub t_max: f32,
 }
 
-/// Largest magnitude used for `1/d`: a zero direction component behaves as
-/// one of 1e-30, so the slab test never multiplies zero by infinity.
-const INV_DIR_LIMIT: f32 = 1e30;
-
 impl BoxRay {
     #[inline(always)]
     pub fn new(o: Vec3A, d: Vec3A, t_max: f32) -> Self {
         let dir = d + Vec3A::ZERO;
-        let inv_dir = dir
-            .recip()
-            .clamp(Vec3A::splat(-INV_DIR_LIMIT), Vec3A::splat(INV_DIR_LIMIT));
         Self {
             origin: o,
-            inv_dir,
+            inv_dir: dir.recip(),
             dir,
             t_max,
         }
     }
-}
-
-/// Conservative ray/child-box test for one CWBVH node; returns obvhs' hit
-/// mask (inner-node bits in the high byte, leaf primitive bits below).
-///
-/// Child planes are decoded as `p + q * extent`, widened outward by the one
-/// rounding that decoding can make, and the slab interval's far end is
-/// widened by `1 + 2 gamma(3)` (Ize 2013; pbrt-v4's `Bounds3::IntersectP`),
-/// so a ray that hits a triangle inside a child is never culled by it.
-#[inline(always)]
-pub fn node_hits(node: &CwBvhNode, ray: &BoxRay, oct_inv4: u32) -> u32 {
-    const WIDEN_FAR: f32 = 1.0 + 2.0 * gamma(3);
-    const PLANE_ULP: f32 = f32::EPSILON; // > one rounding of p + q * e
-    let ext = node.compute_extent();
-    let (child_bits8, bit_index8) = node.get_child_and_index_bits(oct_inv4);
-    let mut hit_mask = 0;
-    for half in 0..2 {
-        let q = |v: &[u8; 8]| {
-            let i = half * 4;
-            Vec4::new(
-                v[i] as f32,
-                v[i + 1] as f32,
-                v[i + 2] as f32,
-                v[i + 3] as f32,
-            )
-        };
-        let slab = |lo: &[u8; 8], hi: &[u8; 8], p: f32, e: f32, o: f32, inv: f32| {
-            let lo = Vec4::splat(p) + q(lo) * e;
-            let hi = Vec4::splat(p) + q(hi) * e;
-            let lo = lo - lo.abs() * PLANE_ULP;
-            let hi = hi + hi.abs() * PLANE_ULP;
-            let t_lo = (lo - Vec4::splat(o)) * inv;
-            let t_hi = (hi - Vec4::splat(o)) * inv;
-            if inv < 0.0 {
-                (t_hi, t_lo)
-            } else {
-                (t_lo, t_hi)
-            }
-        };
-        let (nx, fx) = slab(
-            &node.child_min_x,
-            &node.child_max_x,
-            node.p.x,
-            ext.x,
-            ray.origin.x,
-            ray.inv_dir.x,
-        );
-        let (ny, fy) = slab(
-            &node.child_min_y,
-            &node.child_max_y,
-            node.p.y,
-            ext.y,
-            ray.origin.y,
-            ray.inv_dir.y,
-        );
-        let (nz, fz) = slab(
-            &node.child_min_z,
-            &node.child_max_z,
-            node.p.z,
-            ext.z,
-            ray.origin.z,
-            ray.inv_dir.z,
-        );
-        let t_near = nx.max(ny).max(nz).max(Vec4::ZERO);
-        let t_far = (fx.min(fy).min(fz) * WIDEN_FAR).min(Vec4::splat(ray.t_max));
-        let mask = t_near.cmple(t_far).bitmask();
-        for j in 0..4 {
-            if mask & (1 << j) != 0 {
-                let child_bits = extract_byte64(child_bits8, half * 4 + j);
-                let bit_index = extract_byte64(bit_index8, half * 4 + j);
-                hit_mask |= child_bits << bit_index;
-            }
-        }
-    }
-    hit_mask
 }
 
 /// Whether a hit at `t` with tie-break key `key` beats the best so far,
@@ -278,7 +199,7 @@ fn blas_closest_by(
         blas.bvh,
         node,
         state,
-        node_hits(node, &ray, state.oct_inv4),
+        node.hits_prefetch(&blas.bvh.nodes, &ray, state.oct_inv4),
         {
             let prim = state.primitive_id;
             let [p0, p1, p2] = blas.triangles[prim as usize];
@@ -344,7 +265,7 @@ fn blas_any_by(
             blas.bvh,
             node,
             state,
-            node_hits(node, &ray, state.oct_inv4),
+            node.hits_prefetch(&blas.bvh.nodes, &ray, state.oct_inv4),
             {
                 let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
                 if let Some(h) = intersect::triangle(o, d, p0, p1, p2, t_max)
@@ -466,7 +387,7 @@ fn intersect_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     let mut ray = BoxRay::new(o, d, cull(best.hit.t));
     let mut state = tlas.new_traversal(ray.dir);
     let mut node;
-    traverse!(tlas, node, state, node_hits(node, &ray, state.oct_inv4), {
+    traverse!(tlas, node, state, node.hits(&ray, state.oct_inv4), {
         let i = tlas.primitive_indices[state.primitive_id as usize];
         let h = intersect_instance(scene, &scene.instances[i as usize], o, d, best.hit.t);
         if best.offer(i, h) {
@@ -551,7 +472,7 @@ fn occluded_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     let mut node;
     let mut blocked = false;
     'search: {
-        traverse!(tlas, node, state, node_hits(node, &ray, state.oct_inv4), {
+        traverse!(tlas, node, state, node.hits(&ray, state.oct_inv4), {
             let i = tlas.primitive_indices[state.primitive_id as usize];
             if occludes_instance(scene, &scene.instances[i as usize], o, d, t_max) {
                 blocked = true;

@@ -1,11 +1,11 @@
-//! Eight rays at a time: packet traversal of the same CWBVHs that the
-//! single-ray kernels walk, for the waves' coherent rays.
+//! Eight rays at a time: packet traversal of the same BVHs ([`Bvh8`]) that
+//! the single-ray kernels walk, for the waves' coherent rays.
 //!
 //! A packet is eight rays in structure-of-arrays lanes with an active mask
 //! (Wald, Slusallek, Benthin and Wagner 2001; Embree's packet kernels, in
 //! the form Benthin et al. 2012 combine with single rays). Each node is
-//! fetched and its quantized child boxes decoded once per packet instead of
-//! once per ray, and each child box is tested against all eight lanes at
+//! fetched once per packet instead of once per ray, and each child box is
+//! tested against all eight lanes at
 //! once (the lane loop compiles to one AVX2 instruction per step under the
 //! runtime dispatch, to two SSE ones in the baseline build). A child is
 //! visited with the lanes that hit it, nearest first by the leading lane's
@@ -25,14 +25,12 @@
 use std::ops::Range;
 
 use glam::Vec3A;
-use obvhs::cwbvh::CwBvh;
-use obvhs::cwbvh::node::CwBvhNode;
 
+use super::node::{Bvh8, F8, Node8, WIDEN_FAR, le_mask, max, min, prefetch};
 use super::{
     BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_impl, intersect_instance,
     local_bound, occluded_impl, occludes_instance, valid_ray,
 };
-use crate::geom::float::gamma;
 use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::transform_ray;
 use crate::render::rays::RayBatch;
@@ -40,8 +38,6 @@ use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
 
 /// Rays per packet.
 pub const LANES: usize = 8;
-
-type F8 = [f32; LANES];
 
 /// The lanes in `mask`, lowest first.
 #[inline(always)]
@@ -53,18 +49,6 @@ fn lanes(mut mask: u8) -> impl Iterator<Item = usize> {
             i
         })
     })
-}
-
-/// `a < b ? a : b`, which is one `minps` (no NaN reaches it: origins and
-/// clamped inverse directions are finite).
-#[inline(always)]
-fn min(a: f32, b: f32) -> f32 {
-    if a < b { a } else { b }
-}
-
-#[inline(always)]
-fn max(a: f32, b: f32) -> f32 {
-    if a > b { a } else { b }
 }
 
 /// Eight rays prepared for box tests, as [`BoxRay`] prepares one.
@@ -102,7 +86,8 @@ impl Packet {
         self.uniform = true;
         for a in 0..3 {
             let neg = self.inv[a].map(|x| -x);
-            // The lanes with inv < 0 (inv is never zero or NaN).
+            // The lanes with inv < 0 (inv is never zero or NaN: a zero
+            // direction component is made +0.0, its inverse +inf).
             let m = !le_mask(&neg, &[0.0; LANES]);
             self.negative[a] = self.inv[a][lead] < 0.0;
             let want = if self.negative[a] { active } else { 0 };
@@ -138,49 +123,10 @@ pub struct PacketStacks {
     blas: Vec<Entry>,
 }
 
-/// A node's eight child boxes, decoded once per packet: per axis, each
-/// child's low and high plane.
-///
-/// The same conservative planes as [`super::node_hits`] decodes per ray:
-/// `p + q * extent` (one rounding: `q * extent` is exact, the extent being
-/// a power of two), widened outward by one rounding.
-struct ChildBoxes {
-    lo: [F8; 3],
-    hi: [F8; 3],
-}
-
-impl ChildBoxes {
-    #[inline(always)]
-    fn decode(node: &CwBvhNode) -> Self {
-        const PLANE_ULP: f32 = f32::EPSILON;
-        let ext = node.compute_extent();
-        let mut b = Self {
-            lo: [[0.0; LANES]; 3],
-            hi: [[0.0; LANES]; 3],
-        };
-        let q = [
-            (&node.child_min_x, &node.child_max_x),
-            (&node.child_min_y, &node.child_max_y),
-            (&node.child_min_z, &node.child_max_z),
-        ];
-        for a in 0..3 {
-            for c in 0..8 {
-                let lo = node.p[a] + q[a].0[c] as f32 * ext[a];
-                let hi = node.p[a] + q[a].1[c] as f32 * ext[a];
-                b.lo[a][c] = lo - lo.abs() * PLANE_ULP;
-                b.hi[a][c] = hi + hi.abs() * PLANE_ULP;
-            }
-        }
-        b
-    }
-}
-
-/// The lanes whose ray hits child `c` of `boxes`, and where each enters it;
-/// the slab interval's far end is widened by `1 + 2 gamma(3)`, as in
-/// [`super::node_hits`].
+/// The lanes whose ray hits child `c` of `boxes`, and where each enters it:
+/// the slab test of [`Node8::children_hit`], lane by lane.
 #[inline(always)]
-fn child_lanes(boxes: &ChildBoxes, c: usize, rays: &Packet, t_near: &mut F8) -> u8 {
-    const WIDEN_FAR: f32 = 1.0 + 2.0 * gamma(3);
+fn child_lanes(boxes: &Node8, c: usize, rays: &Packet, t_near: &mut F8) -> u8 {
     let mut t_far = [0.0f32; LANES];
     if rays.uniform {
         // Every lane enters through the same plane of each axis.
@@ -194,8 +140,8 @@ fn child_lanes(boxes: &ChildBoxes, c: usize, rays: &Packet, t_near: &mut F8) -> 
             let mut near = 0.0f32;
             let mut far = f32::INFINITY;
             for a in 0..3 {
-                near = max(near, (near_plane[a] - rays.r.o[a][i]) * rays.inv[a][i]);
-                far = min(far, (far_plane[a] - rays.r.o[a][i]) * rays.inv[a][i]);
+                near = max((near_plane[a] - rays.r.o[a][i]) * rays.inv[a][i], near);
+                far = min((far_plane[a] - rays.r.o[a][i]) * rays.inv[a][i], far);
             }
             t_near[i] = near;
             t_far[i] = min(far * WIDEN_FAR, rays.cull[i]);
@@ -205,43 +151,20 @@ fn child_lanes(boxes: &ChildBoxes, c: usize, rays: &Packet, t_near: &mut F8) -> 
             let mut near = 0.0f32;
             let mut far = f32::INFINITY;
             for a in 0..3 {
-                let t0 = (boxes.lo[a][c] - rays.r.o[a][i]) * rays.inv[a][i];
-                let t1 = (boxes.hi[a][c] - rays.r.o[a][i]) * rays.inv[a][i];
-                near = max(near, min(t0, t1));
-                far = min(far, max(t0, t1));
+                let (lo, hi) = (boxes.lo[a][c], boxes.hi[a][c]);
+                let (np, fp) = if rays.inv[a][i] < 0.0 {
+                    (hi, lo)
+                } else {
+                    (lo, hi)
+                };
+                near = max((np - rays.r.o[a][i]) * rays.inv[a][i], near);
+                far = min((fp - rays.r.o[a][i]) * rays.inv[a][i], far);
             }
             t_near[i] = near;
             t_far[i] = min(far * WIDEN_FAR, rays.cull[i]);
         }
     }
     le_mask(t_near, &t_far)
-}
-
-/// The lanes where `a[i] <= b[i]`, as a bit mask.
-#[inline(always)]
-fn le_mask(a: &F8, b: &F8) -> u8 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_cmple_ps, _mm_loadu_ps, _mm_movemask_ps};
-        // SAFETY: SSE is part of the x86-64 baseline, and both loads read
-        // four floats inside an eight-float array.
-        unsafe {
-            let lo = _mm_cmple_ps(_mm_loadu_ps(a.as_ptr()), _mm_loadu_ps(b.as_ptr()));
-            let hi = _mm_cmple_ps(
-                _mm_loadu_ps(a.as_ptr().add(4)),
-                _mm_loadu_ps(b.as_ptr().add(4)),
-            );
-            (_mm_movemask_ps(lo) | (_mm_movemask_ps(hi) << 4)) as u8
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let mut m = 0;
-        for i in 0..LANES {
-            m |= ((a[i] <= b[i]) as u8) << i;
-        }
-        m
-    }
 }
 
 /// What a walk does at a primitive. A trait rather than a closure: its
@@ -259,7 +182,7 @@ trait Leaf {
 /// slot the lanes reach to `leaf`.
 #[inline(always)]
 fn walk(
-    bvh: &CwBvh,
+    bvh: &Bvh8,
     rays: &mut Packet,
     mut active: u8,
     stack: &mut Vec<Entry>,
@@ -280,15 +203,14 @@ fn walk(
             continue;
         }
         let node = &bvh.nodes[e.node as usize];
-        let boxes = ChildBoxes::decode(node);
         let mut inner = [(0.0f32, 0u32, 0u8); 8];
         let mut near = [[0.0f32; LANES]; 8];
         let mut n = 0;
         for c in 0..8 {
-            if node.child_meta[c] == 0 {
+            if node.is_empty(c) {
                 continue;
             }
-            let hit = child_lanes(&boxes, c, rays, &mut near[n]) & m & active;
+            let hit = child_lanes(node, c, rays, &mut near[n]) & m & active;
             if hit == 0 {
                 continue;
             }
@@ -306,7 +228,9 @@ fn walk(
                 }
             } else {
                 let lead = near[n][hit.trailing_zeros() as usize];
-                inner[n] = (lead, node.child_node_index(c), hit);
+                let child = node.child_node_index(c);
+                prefetch(&bvh.nodes[child as usize]);
+                inner[n] = (lead, child, hit);
                 n += 1;
             }
         }

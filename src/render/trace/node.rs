@@ -1,0 +1,508 @@
+//! The node layout both kernels walk: obvhs' CWBVH (Ylitie, Karras and
+//! Laine 2017) with its child boxes decoded once, when the BVH is built,
+//! into conservative f32 planes, eight children side by side per axis (the
+//! layout of Embree's BVH8 nodes).
+//!
+//! The CWBVH stores each child box as 8-bit offsets on a per-node grid, so
+//! a traversal decodes and widens 48 planes at every node it visits, for
+//! every ray. Here that is done once: a node test is six subtractions and
+//! multiplications, four maxima and minima and one comparison across the
+//! eight children. The tree, its child order and its child metadata are
+//! obvhs' own, so obvhs' `traverse!` macro walks it unchanged and visits
+//! children in the CWBVH's octant order.
+
+use glam::{UVec2, Vec3A};
+use obvhs::cwbvh::node::CwBvhNode;
+use obvhs::cwbvh::{CwBvh, Traversal};
+
+use super::BoxRay;
+use crate::geom::float::gamma;
+
+/// Eight floats, one per child (or, in a packet, one per lane).
+pub type F8 = [f32; 8];
+
+/// `a < b ? a : b`: one `minps`. Where `a` is NaN it is `b`: the slab
+/// tests pass the plane distance first, so the NaN of a ray lying in a
+/// plane (`0 * inf`) leaves the interval as it was.
+#[inline(always)]
+pub fn min(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// `a > b ? a : b`: one `maxps`; `b` where `a` is NaN, as [`min`].
+#[inline(always)]
+pub fn max(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// The far end of a slab interval is widened by this factor, so rounding
+/// in the slab test never culls a box that the ray enters (Ize 2013,
+/// "Robust BVH ray traversal"; pbrt-v4's `Bounds3::IntersectP`).
+pub const WIDEN_FAR: f32 = 1.0 + 2.0 * gamma(3);
+
+/// One node: its eight child boxes as planes and obvhs' child metadata.
+/// 224 bytes, aligned to 32 so a plane row is one AVX2 load.
+#[derive(Clone, Copy, Debug, Default)]
+#[repr(C, align(32))]
+pub struct Node8 {
+    /// Per axis, each child's low plane.
+    pub lo: [F8; 3],
+    /// Per axis, each child's high plane.
+    pub hi: [F8; 3],
+    /// As in [`CwBvhNode`]: first child node, first primitive slot, which
+    /// children are inner nodes, and each child's slot metadata.
+    pub child_base_idx: u32,
+    pub primitive_base_idx: u32,
+    pub imask: u8,
+    pub child_meta: [u8; 8],
+}
+
+impl Node8 {
+    /// `node`'s child boxes as conservative planes. Each decodes as
+    /// `p + q * extent`, exactly rounded once (`q * extent` is exact, the
+    /// extent being a power of two), and rounding is monotone, so it cannot
+    /// pass the f32 coordinate it bounds; it is moved outward by an ulp all
+    /// the same, a margin that costs nothing here, where the stock decode
+    /// would pay for it at every node of every ray.
+    pub fn new(node: &CwBvhNode) -> Self {
+        const PLANE_ULP: f32 = f32::EPSILON;
+        let ext = node.compute_extent();
+        let q = [
+            (&node.child_min_x, &node.child_max_x),
+            (&node.child_min_y, &node.child_max_y),
+            (&node.child_min_z, &node.child_max_z),
+        ];
+        let mut n = Self {
+            child_base_idx: node.child_base_idx,
+            primitive_base_idx: node.primitive_base_idx,
+            imask: node.imask,
+            child_meta: node.child_meta,
+            ..Self::default()
+        };
+        for a in 0..3 {
+            for c in 0..8 {
+                let lo = node.p[a] + q[a].0[c] as f32 * ext[a];
+                let hi = node.p[a] + q[a].1[c] as f32 * ext[a];
+                n.lo[a][c] = lo - lo.abs() * PLANE_ULP;
+                n.hi[a][c] = hi + hi.abs() * PLANE_ULP;
+            }
+        }
+        n
+    }
+
+    /// Whether child `c` is a leaf (or empty).
+    #[inline(always)]
+    pub fn is_leaf(&self, c: usize) -> bool {
+        self.imask & (1 << c) == 0
+    }
+
+    /// Whether child slot `c` is empty.
+    #[inline(always)]
+    pub fn is_empty(&self, c: usize) -> bool {
+        self.child_meta[c] == 0
+    }
+
+    /// Leaf child `c`'s first primitive slot and primitive count.
+    #[inline(always)]
+    pub fn child_primitives(&self, c: usize) -> (u32, u32) {
+        let meta = self.child_meta[c];
+        (
+            self.primitive_base_idx + (meta & 0b11111) as u32,
+            (meta & 0b1110_0000).count_ones(),
+        )
+    }
+
+    /// Inner child `c`'s node index.
+    #[inline(always)]
+    pub fn child_node_index(&self, c: usize) -> u32 {
+        let slot = (self.child_meta[c] & 0b11111) as u32 - 24;
+        self.child_base_idx + (self.imask as u32 & !(u32::MAX << slot)).count_ones()
+    }
+
+    /// The hit mask obvhs' `traverse!` expects for the children in
+    /// `children` (bit `c` for child `c`), for a ray of octant `oct_inv4`:
+    /// inner children's bits, in traversal priority, in the high byte;
+    /// leaf children's primitive bits below (as `CwBvhNode::intersect_ray`
+    /// builds it).
+    #[inline(always)]
+    pub fn hit_mask(&self, children: u8, oct_inv4: u32) -> u32 {
+        let oct8 = oct_inv4 as u64 | ((oct_inv4 as u64) << 32);
+        let meta8 = u64::from_le_bytes(self.child_meta);
+        // Inner children's metadata is 24..32: of bits 3 and 4 only they
+        // have both set.
+        let inner8 = ((meta8 & (meta8 << 1)) & 0x1010_1010_1010_1010) >> 4;
+        let bit_index8 = (meta8 ^ (oct8 & (inner8 * 0xff))) & 0x1f1f_1f1f_1f1f_1f1f;
+        let child_bits8 = (meta8 >> 5) & 0x0707_0707_0707_0707;
+        let mut mask = 0;
+        let mut m = children;
+        while m != 0 {
+            let c = m.trailing_zeros() * 8;
+            m &= m - 1;
+            mask |= ((child_bits8 >> c) as u32 & 0xff) << ((bit_index8 >> c) as u32 & 0xff);
+        }
+        mask
+    }
+
+    /// The children whose box `ray` enters before `ray.t_max`, as a bit
+    /// mask: the slab test with each axis's entry plane chosen by the
+    /// ray's direction, the far end widened by [`WIDEN_FAR`].
+    #[inline(always)]
+    pub fn children_hit(&self, ray: &BoxRay) -> u8 {
+        let (o, inv) = (ray.origin, ray.inv_dir);
+        let mut t_near = [0.0f32; 8];
+        let mut t_far = [f32::INFINITY; 8];
+        for a in 0..3 {
+            let (near, far) = if inv[a] < 0.0 {
+                (&self.hi[a], &self.lo[a])
+            } else {
+                (&self.lo[a], &self.hi[a])
+            };
+            slab(&mut t_near, &mut t_far, near, far, o[a], inv[a]);
+        }
+        for f in &mut t_far {
+            *f = min(*f * WIDEN_FAR, ray.t_max);
+        }
+        le_mask(&t_near, &t_far)
+    }
+
+    /// obvhs' hit mask for the children `ray` enters (see
+    /// [`Node8::children_hit`]); a ray of octant `oct_inv4`.
+    #[inline(always)]
+    pub fn hits(&self, ray: &BoxRay, oct_inv4: u32) -> u32 {
+        self.hit_mask(self.children_hit(ray), oct_inv4)
+    }
+
+    /// [`Node8::hits`], first asking the memory system for the nodes of
+    /// the inner children hit, so that they arrive while the others are
+    /// walked.
+    #[inline(always)]
+    pub fn hits_prefetch(&self, nodes: &[Node8], ray: &BoxRay, oct_inv4: u32) -> u32 {
+        let m = self.children_hit(ray);
+        let mut inner = m & self.imask;
+        while inner != 0 {
+            let c = inner.trailing_zeros() as usize;
+            inner &= inner - 1;
+            prefetch(&nodes[self.child_node_index(c) as usize]);
+        }
+        self.hit_mask(m, oct_inv4)
+    }
+}
+
+/// One axis of the slab test for eight boxes: narrows `[t_near, t_far]` to
+/// the parameters between entry planes `near` and exit planes `far` of a
+/// ray with origin `o` and inverse direction `inv` on that axis.
+#[inline(always)]
+fn slab(t_near: &mut F8, t_far: &mut F8, near: &F8, far: &F8, o: f32, inv: f32) {
+    for c in 0..8 {
+        t_near[c] = max((near[c] - o) * inv, t_near[c]);
+        t_far[c] = min((far[c] - o) * inv, t_far[c]);
+    }
+}
+
+/// Asks the memory system for the cache lines of node `n`.
+#[inline(always)]
+pub fn prefetch(n: &Node8) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = (n as *const Node8).cast::<i8>();
+        // SAFETY: a prefetch reads and writes nothing, and every address
+        // lies inside `n`.
+        unsafe {
+            for offset in [0, 64, 128, size_of::<Node8>() - 1] {
+                _mm_prefetch::<_MM_HINT_T0>(p.add(offset));
+            }
+        }
+    }
+}
+
+/// The lanes where `a[i] <= b[i]`, as a bit mask.
+#[inline(always)]
+pub fn le_mask(a: &F8, b: &F8) -> u8 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cmple_ps, _mm_loadu_ps, _mm_movemask_ps};
+        // SAFETY: SSE is part of the x86-64 baseline, and both loads read
+        // four floats inside an eight-float array.
+        unsafe {
+            let lo = _mm_cmple_ps(_mm_loadu_ps(a.as_ptr()), _mm_loadu_ps(b.as_ptr()));
+            let hi = _mm_cmple_ps(
+                _mm_loadu_ps(a.as_ptr().add(4)),
+                _mm_loadu_ps(b.as_ptr().add(4)),
+            );
+            (_mm_movemask_ps(lo) | (_mm_movemask_ps(hi) << 4)) as u8
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut m = 0;
+        for i in 0..8 {
+            m |= ((a[i] <= b[i]) as u8) << i;
+        }
+        m
+    }
+}
+
+/// A BVH in [`Node8`]s: obvhs' CWBVH, planes decoded.
+#[derive(Clone, Debug, Default)]
+pub struct Bvh8 {
+    /// Named as in `CwBvh`, for obvhs' `traverse!`.
+    pub nodes: Vec<Node8>,
+    /// Primitive slot to input primitive, as `CwBvh::primitive_indices`.
+    pub primitive_indices: Vec<u32>,
+}
+
+impl Bvh8 {
+    /// `bvh`'s tree with every node's planes decoded.
+    pub fn new(bvh: CwBvh) -> Self {
+        Self {
+            nodes: bvh.nodes.iter().map(Node8::new).collect(),
+            primitive_indices: bvh.primitive_indices,
+        }
+    }
+
+    /// Traversal state for obvhs' `traverse!` over this tree, for rays
+    /// whose direction has the signs of `dir` (as `CwBvh::new_traversal`).
+    #[inline(always)]
+    pub fn new_traversal(&self, dir: Vec3A) -> Traversal {
+        let mut state = Traversal {
+            oct_inv4: octant_inv4(dir),
+            traversal_direction: dir,
+            ..Traversal::default()
+        };
+        if self.nodes.is_empty() {
+            state.current_group = UVec2::ZERO;
+        }
+        state
+    }
+}
+
+/// obvhs' encoding of a direction's octant for the CWBVH's child order:
+/// each byte holds, per axis, a bit set where the direction is not
+/// negative.
+#[inline(always)]
+pub fn octant_inv4(dir: Vec3A) -> u32 {
+    (if dir.x < 0.0 { 0 } else { 0x0404_0404 })
+        | (if dir.y < 0.0 { 0 } else { 0x0202_0202 })
+        | (if dir.z < 0.0 { 0 } else { 0x0101_0101 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use obvhs::BvhBuildParams;
+    use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+    use obvhs::triangle::Triangle;
+
+    /// A hash-based stream of floats in [0, 1).
+    struct Stream(u64);
+
+    impl Stream {
+        fn next(&mut self) -> f32 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+        }
+
+        fn point(&mut self, centre: Vec3A, size: f32) -> Vec3A {
+            centre + Vec3A::new(self.next(), self.next(), self.next()) * size
+        }
+    }
+
+    /// Small random triangles scattered through a cube of side `size` at
+    /// `centre`, and the CWBVH obvhs builds over them.
+    fn cwbvh(centre: Vec3A, size: f32, seed: u64) -> (Vec<Triangle>, CwBvh) {
+        let mut s = Stream(seed);
+        let tris: Vec<Triangle> = (0..3000)
+            .map(|_| {
+                let v0 = s.point(centre, size);
+                Triangle {
+                    v0,
+                    v1: v0 + s.point(Vec3A::ZERO, size * 0.02),
+                    v2: v0 + s.point(Vec3A::ZERO, size * 0.02),
+                }
+            })
+            .collect();
+        let bvh = build_cwbvh_from_tris(
+            &tris,
+            BvhBuildParams::medium_build(),
+            &mut Default::default(),
+        );
+        (tris, bvh)
+    }
+
+    const SCENES: [(Vec3A, f32); 4] = [
+        (Vec3A::ZERO, 1.0),
+        (Vec3A::new(-0.5, -0.5, -0.5), 1.0),
+        (Vec3A::new(1e4, -3e4, 7e3), 1e-2),
+        (Vec3A::new(-1e-3, 2e-3, 0.0), 1e-4),
+    ];
+
+    /// Bounds of every triangle below child `c` of node `n`.
+    fn child_bounds(bvh: &CwBvh, tris: &[Triangle], n: usize, c: usize) -> (Vec3A, Vec3A) {
+        let node = &bvh.nodes[n];
+        let (mut lo, mut hi) = (Vec3A::INFINITY, Vec3A::NEG_INFINITY);
+        let mut add = |t: &Triangle| {
+            for v in [t.v0, t.v1, t.v2] {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        };
+        if node.is_leaf(c) {
+            let (first, count) = node.child_primitives(c);
+            for p in first..first + count {
+                add(&tris[bvh.primitive_indices[p as usize] as usize]);
+            }
+        } else {
+            let child = node.child_node_index(c) as usize;
+            for cc in 0..8 {
+                if !bvh.nodes[child].is_child_empty(cc) {
+                    let (l, h) = child_bounds(bvh, tris, child, cc);
+                    add(&Triangle {
+                        v0: l,
+                        v1: h,
+                        v2: l,
+                    });
+                }
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Every decoded child box contains all it bounds, and is no more than
+    /// one quantization step (plus the widening) larger on any side.
+    #[test]
+    fn child_boxes_contain_their_triangles_and_are_tight() {
+        for (k, &(centre, size)) in SCENES.iter().enumerate() {
+            let (tris, bvh) = cwbvh(centre, size, k as u64);
+            let wide = Bvh8::new(bvh.clone());
+            for (n, node) in wide.nodes.iter().enumerate() {
+                let step = bvh.nodes[n].compute_extent();
+                for c in (0..8).filter(|&c| !node.is_empty(c)) {
+                    let (lo, hi) = child_bounds(&bvh, &tris, n, c);
+                    for a in 0..3 {
+                        let (plo, phi) = (node.lo[a][c], node.hi[a][c]);
+                        assert!(
+                            plo <= lo[a] && phi >= hi[a],
+                            "scene {k} node {n} child {c} axis {a}: [{plo}, {phi}] misses [{}, {}]",
+                            lo[a],
+                            hi[a]
+                        );
+                        let slack = step[a] + 4.0 * f32::EPSILON * lo[a].abs().max(hi[a].abs());
+                        assert!(
+                            lo[a] - plo <= slack && phi - hi[a] <= slack,
+                            "scene {k} node {n} child {c} axis {a}: loose"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The child metadata decodes as obvhs decodes it: the same child
+    /// nodes, leaf ranges and, for every subset of children and every
+    /// octant, the same hit mask as `CwBvhNode::intersect_ray` assembles.
+    #[test]
+    fn metadata_decodes_as_obvhs() {
+        let (_, bvh) = cwbvh(Vec3A::ZERO, 1.0, 7);
+        let wide = Bvh8::new(bvh.clone());
+        for (node, cw) in wide.nodes.iter().zip(&bvh.nodes) {
+            for c in 0..8 {
+                assert_eq!(node.is_empty(c), cw.is_child_empty(c));
+                assert_eq!(node.is_leaf(c), cw.is_leaf(c));
+                if cw.is_child_empty(c) {
+                } else if cw.is_leaf(c) {
+                    assert_eq!(node.child_primitives(c), cw.child_primitives(c));
+                } else {
+                    assert_eq!(node.child_node_index(c), cw.child_node_index(c));
+                }
+            }
+            for oct in 0..8u32 {
+                let oct_inv4 = (7 - oct) * 0x0101_0101;
+                let (bits8, index8) = cw.get_child_and_index_bits(oct_inv4);
+                for children in 0..=255u8 {
+                    let mut want = 0;
+                    for c in (0..8).filter(|c| children & (1 << c) != 0) {
+                        want |= obvhs::cwbvh::node::extract_byte64(bits8, c)
+                            << obvhs::cwbvh::node::extract_byte64(index8, c);
+                    }
+                    assert_eq!(node.hit_mask(children, oct_inv4), want);
+                }
+            }
+        }
+    }
+
+    /// The node test never culls a box that an f64 slab test, exact for
+    /// these planes, finds the ray entering within its range.
+    #[test]
+    fn node_test_is_conservative_against_f64_slabs() {
+        for (k, &(centre, size)) in SCENES.iter().enumerate() {
+            let (_, bvh) = cwbvh(centre, size, 100 + k as u64);
+            let wide = Bvh8::new(bvh);
+            let mut s = Stream(k as u64);
+            let mut tested = 0;
+            for _ in 0..2000 {
+                let o = s.point(centre - Vec3A::splat(size), 3.0 * size);
+                let mut d = s.point(Vec3A::splat(-0.5), 1.0);
+                match (s.next() * 4.0) as u32 {
+                    // Axis-parallel rays, some lying in a plane.
+                    0 => d.x = 0.0,
+                    1 => d.y = -0.0,
+                    // Rays at a child box's corner: they graze it, where
+                    // rounding decides.
+                    _ => {
+                        let n = &wide.nodes[(s.next() * wide.nodes.len() as f32) as usize];
+                        let c = (s.next() * 8.0) as usize;
+                        if !n.is_empty(c) {
+                            let corner = |a: usize, s: &mut Stream| {
+                                if s.next() < 0.5 {
+                                    n.lo[a][c]
+                                } else {
+                                    n.hi[a][c]
+                                }
+                            };
+                            let target =
+                                Vec3A::new(corner(0, &mut s), corner(1, &mut s), corner(2, &mut s));
+                            d = target - o;
+                        }
+                    }
+                }
+                let t_max = if s.next() < 0.5 {
+                    f32::INFINITY
+                } else {
+                    s.next() * 4.0 * size
+                };
+                let ray = BoxRay::new(o, d, t_max);
+                for node in &wide.nodes {
+                    let got = node.children_hit(&ray);
+                    for c in (0..8).filter(|&c| !node.is_empty(c)) {
+                        let (mut near, mut far) = (0.0f64, t_max as f64);
+                        for a in 0..3 {
+                            let (oa, da) = (o[a] as f64, d[a] as f64);
+                            let (lo, hi) = (node.lo[a][c] as f64, node.hi[a][c] as f64);
+                            if da == 0.0 {
+                                if oa < lo || oa > hi {
+                                    far = -1.0;
+                                }
+                            } else {
+                                let (t0, t1) = ((lo - oa) / da, (hi - oa) / da);
+                                near = near.max(t0.min(t1));
+                                far = far.min(t0.max(t1));
+                            }
+                        }
+                        if near <= far {
+                            tested += 1;
+                            assert!(
+                                got & (1 << c) != 0,
+                                "scene {k}: ray {o} {d} culls a box it enters at t = {near}"
+                            );
+                        }
+                    }
+                }
+            }
+            assert!(tested > 1000, "scene {k}: only {tested} boxes entered");
+        }
+    }
+}
