@@ -1,8 +1,7 @@
 //! Throughput of each wave kind on its own, on frozen ray sets recorded from
 //! a real render of scenes/glass_floor.ron (camera, shadow, reflection and
 //! refraction rays), traced as the waves trace them (`packet`: groups of
-//! eight as packets where they share an octant) and one ray at a time
-//! (`single`); BVH build time per quality preset; and the wave loop
+//! eight consecutive rays as packets) and one ray at a time (`single`); BVH build time per quality preset; and the wave loop
 //! against the recursive reference integrator on the classic scene and on
 //! glass_floor.
 //!

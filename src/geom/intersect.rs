@@ -336,6 +336,24 @@ pub fn triangle8(
     p2: Vec3A,
     t_max: &[f32; 8],
 ) -> (u8, [TriangleHit; 8]) {
+    const NONE: TriangleHit = TriangleHit {
+        t: 0.0,
+        b0: 0.0,
+        b1: 0.0,
+        b2: 0.0,
+    };
+    if lanes.count_ones() == 1 {
+        // One lane (a packet's lane walked on alone): the one-ray test.
+        let i = lanes.trailing_zeros() as usize;
+        return match triangle_sheared(rays.origin(i), rays.shear(i), p0, p1, p2, t_max[i]) {
+            Some(h) => {
+                let mut hits = [NONE; 8];
+                hits[i] = h;
+                (lanes, hits)
+            }
+            None => (0, [NONE; 8]),
+        };
+    }
     let mut hit = [0i32; 8];
     let mut slow = [0i32; 8];
     let (mut t, mut b0, mut b1, mut b2) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8], [0.0f32; 8]);
@@ -397,12 +415,7 @@ pub fn triangle8(
     }
     let slow = sign_mask(&slow) & lanes;
     let mut found = sign_mask(&hit) & lanes & !slow;
-    let mut out = [TriangleHit {
-        t: 0.0,
-        b0: 0.0,
-        b1: 0.0,
-        b2: 0.0,
-    }; 8];
+    let mut out = [NONE; 8];
     for i in 0..8 {
         out[i] = TriangleHit {
             t: t[i],

@@ -81,6 +81,11 @@ impl Node8 {
         };
         for a in 0..3 {
             for c in 0..8 {
+                if node.is_child_empty(c) {
+                    // An inverted box: every slab test misses it.
+                    (n.lo[a][c], n.hi[a][c]) = (f32::INFINITY, f32::NEG_INFINITY);
+                    continue;
+                }
                 let lo = node.p[a] + q[a].0[c] as f32 * ext[a];
                 let hi = node.p[a] + q[a].1[c] as f32 * ext[a];
                 n.lo[a][c] = lo - lo.abs() * PLANE_ULP;
@@ -144,10 +149,17 @@ impl Node8 {
     }
 
     /// The children whose box `ray` enters before `ray.t_max`, as a bit
-    /// mask: the slab test with each axis's entry plane chosen by the
-    /// ray's direction, the far end widened by [`WIDEN_FAR`].
+    /// mask (never an empty slot): the slab test with each axis's entry
+    /// plane chosen by the ray's direction, the far end widened by
+    /// [`WIDEN_FAR`].
     #[inline(always)]
     pub fn children_hit(&self, ray: &BoxRay) -> u8 {
+        self.children_entered(ray).0
+    }
+
+    /// [`Node8::children_hit`], and where the ray enters each child.
+    #[inline(always)]
+    pub fn children_entered(&self, ray: &BoxRay) -> (u8, F8) {
         let (o, inv) = (ray.origin, ray.inv_dir);
         let mut t_near = [0.0f32; 8];
         let mut t_far = [f32::INFINITY; 8];
@@ -162,7 +174,7 @@ impl Node8 {
         for f in &mut t_far {
             *f = min(*f * WIDEN_FAR, ray.t_max);
         }
-        le_mask(&t_near, &t_far)
+        (le_mask(&t_near, &t_far), t_near)
     }
 
     /// obvhs' hit mask for the children `ray` enters (see
@@ -477,6 +489,9 @@ mod tests {
                 let ray = BoxRay::new(o, d, t_max);
                 for node in &wide.nodes {
                     let got = node.children_hit(&ray);
+                    for c in (0..8).filter(|&c| node.is_empty(c)) {
+                        assert_eq!(got & (1 << c), 0, "scene {k}: an empty slot is hit");
+                    }
                     for c in (0..8).filter(|&c| !node.is_empty(c)) {
                         let (mut near, mut far) = (0.0f64, t_max as f64);
                         for a in 0..3 {

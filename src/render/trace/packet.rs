@@ -1,26 +1,29 @@
 //! Eight rays at a time: packet traversal of the same BVHs ([`Bvh8`]) that
-//! the single-ray kernels walk, for the waves' coherent rays.
+//! the single-ray kernels walk, for every wave.
 //!
-//! A packet is eight rays in structure-of-arrays lanes with an active mask
-//! (Wald, Slusallek, Benthin and Wagner 2001; Embree's packet kernels, in
-//! the form Benthin et al. 2012 combine with single rays). Each node is
-//! fetched once per packet instead of once per ray, and each child box is
-//! tested against all eight lanes at
+//! A packet is eight consecutive rays of a wave in structure-of-arrays
+//! lanes with an active mask (Wald, Slusallek, Benthin and Wagner 2001;
+//! Embree's packet kernels). Each node is fetched once per packet instead
+//! of once per ray, and each child box is tested against all eight lanes at
 //! once (the lane loop compiles to one AVX2 instruction per step under the
-//! runtime dispatch, to two SSE ones in the baseline build). A child is
-//! visited with the lanes that hit it, nearest first by the leading lane's
-//! entry distance; a lane leaves the packet when its any-hit query is
-//! answered, and a stacked node is re-culled against each lane's current
-//! best on the way out. Triangles are tested per lane with the scalar
-//! watertight test ([`intersect::triangle`]), so a lane's hits are the
-//! single-ray kernel's hits, bit for bit.
+//! runtime dispatch, to two SSE ones in the baseline build); when the lanes
+//! share a direction octant, each axis's entry plane is the same for all of
+//! them. A child is visited with the lanes that hit it, nearest first by
+//! the leading lane's entry distance; a lane leaves the packet when its
+//! any-hit query is answered, and a stacked node is re-culled against each
+//! lane's current best on the way out. Triangles and spheres are tested
+//! eight lanes at a time with the one-ray tests' arithmetic per lane
+//! ([`intersect::triangle8`], [`intersect::sphere8`]), so a lane's hits are
+//! the single-ray kernel's hits, bit for bit.
 //!
-//! Which rays travel as a packet is decided per group of eight consecutive
-//! rays of a wave: when their directions share an octant (camera rays of
-//! neighbouring pixels, shadow rays toward one light, most mirror rays off
-//! one surface) they do; otherwise each goes alone. Closest hits do not
-//! depend on traversal order (see the parent module), so the choice never
-//! changes a hit, only the time it takes.
+//! Rays that part ways leave the packet: a node that at most
+//! [`LANE_WALK_MAX`] lanes reach is walked by each of them alone, with the
+//! one-ray node test over eight children at once (Benthin, Wald, Woop,
+//! Ernst and Mark 2012). So coherent rays (camera rays of neighbouring
+//! pixels, shadow rays toward one light) share the whole walk, and
+//! incoherent ones share only the top of the tree. Closest hits do not
+//! depend on traversal order (see the parent module), so how the lanes
+//! travel never changes a hit, only the time it takes.
 
 use std::ops::Range;
 
@@ -28,8 +31,8 @@ use glam::Vec3A;
 
 use super::node::{Bvh8, F8, Node8, WIDEN_FAR, le_mask, max, min, prefetch};
 use super::{
-    BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_impl, intersect_instance,
-    local_bound, occluded_impl, occludes_instance, valid_ray,
+    BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_instance, local_bound,
+    occludes_instance, valid_ray,
 };
 use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::transform_ray;
@@ -115,13 +118,28 @@ struct Entry {
     t_near: F8,
 }
 
+/// One walk's stacks: the packet's, and that of a lane walked on alone
+/// (where the lane enters a node, the node).
+#[derive(Default)]
+struct Stack {
+    packet: Vec<Entry>,
+    lane: Vec<(f32, u32)>,
+}
+
 /// Traversal stacks, reused packet after packet (one for the TLAS, one for
 /// the BLAS below it): the kernels allocate nothing once they have grown.
 #[derive(Default)]
 pub struct PacketStacks {
-    tlas: Vec<Entry>,
-    blas: Vec<Entry>,
+    tlas: Stack,
+    blas: Stack,
 }
+
+/// A node reached by at most this many lanes is walked by each of them
+/// alone, with the one-ray node test (eight children at once), instead of
+/// the packet's (eight lanes at once, child by child): the switch of
+/// Benthin, Wald, Woop, Ernst and Mark 2012, "Combining single and packet
+/// ray tracing for arbitrary ray distributions".
+const LANE_WALK_MAX: u32 = 2;
 
 /// The lanes whose ray hits child `c` of `boxes`, and where each enters it:
 /// the slab test of [`Node8::children_hit`], lane by lane.
@@ -181,16 +199,14 @@ trait Leaf {
 /// Walks `bvh` with the packet's `active` lanes, handing each primitive
 /// slot the lanes reach to `leaf`.
 #[inline(always)]
-fn walk(
-    bvh: &Bvh8,
-    rays: &mut Packet,
-    mut active: u8,
-    stack: &mut Vec<Entry>,
-    leaf: &mut impl Leaf,
-) {
+fn walk(bvh: &Bvh8, rays: &mut Packet, mut active: u8, stack: &mut Stack, leaf: &mut impl Leaf) {
     if bvh.nodes.is_empty() {
         return;
     }
+    let Stack {
+        packet: stack,
+        lane: lane_stack,
+    } = stack;
     stack.clear();
     stack.push(Entry {
         node: 0,
@@ -200,6 +216,17 @@ fn walk(
     while let Some(e) = stack.pop() {
         let m = e.lanes & active & le_mask(&e.t_near, &rays.cull);
         if m == 0 {
+            continue;
+        }
+        if m.count_ones() <= LANE_WALK_MAX {
+            for i in lanes(m) {
+                if active & (1 << i) != 0 {
+                    active &= !walk_lane(bvh, rays, i, e.node, lane_stack, leaf);
+                }
+            }
+            if active == 0 {
+                return;
+            }
             continue;
         }
         let node = &bvh.nodes[e.node as usize];
@@ -253,6 +280,58 @@ fn walk(
     }
 }
 
+/// Walks the subtree at `root` with lane `i` alone, as [`walk`] walks it
+/// with a packet; returns the lane's bit if `leaf` finished it.
+#[inline(always)]
+fn walk_lane(
+    bvh: &Bvh8,
+    rays: &mut Packet,
+    i: usize,
+    root: u32,
+    stack: &mut Vec<(f32, u32)>,
+    leaf: &mut impl Leaf,
+) -> u8 {
+    let bit = 1u8 << i;
+    let mut ray = BoxRay {
+        origin: rays.origin(i),
+        inv_dir: Vec3A::new(rays.inv[0][i], rays.inv[1][i], rays.inv[2][i]),
+        dir: Vec3A::ZERO,
+        t_max: 0.0,
+    };
+    stack.clear();
+    stack.push((f32::NEG_INFINITY, root));
+    while let Some((t, n)) = stack.pop() {
+        if t > rays.cull[i] {
+            continue;
+        }
+        let node = &bvh.nodes[n as usize];
+        ray.t_max = rays.cull[i];
+        let (hit, t_near) = node.children_entered(&ray);
+        let mut inner = [(0.0f32, 0u32); 8];
+        let mut k = 0;
+        for c in lanes(hit) {
+            if node.is_leaf(c) {
+                let (first, count) = node.child_primitives(c);
+                for p in first..first + count {
+                    if leaf.visit(p, bit, rays) != 0 {
+                        return bit;
+                    }
+                }
+            } else {
+                let child = node.child_node_index(c);
+                prefetch(&bvh.nodes[child as usize]);
+                inner[k] = (t_near[c], child);
+                k += 1;
+            }
+        }
+        // Push far to near, so the nearest child is walked first.
+        let inner = &mut inner[..k];
+        inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+        stack.extend_from_slice(inner);
+    }
+    0
+}
+
 /// Each lane's closest accepted triangle within a BLAS, ranked as
 /// `super::blas_closest_by` ranks one ray's (so each lane gets that
 /// function's answer).
@@ -276,7 +355,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
         rays: &mut Packet,
         active: u8,
         bound: &F8,
-        stack: &mut Vec<Entry>,
+        stack: &mut Stack,
         accept: A,
     ) -> Self {
         let mut s = Self {
@@ -338,7 +417,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
         rays: &mut Packet,
         active: u8,
         t_max: F8,
-        stack: &mut Vec<Entry>,
+        stack: &mut Stack,
         accept: A,
     ) -> u8 {
         let mut s = Self {
@@ -413,7 +492,7 @@ fn local_rays(inst: &Instance, world: &Packet, lanes_in: u8) -> (Rays8, F8) {
 /// far, ranked as `super::Best` ranks one ray's.
 struct ClosestInstances<'a> {
     scene: &'a RenderScene,
-    stack: &'a mut Vec<Entry>,
+    stack: &'a mut Stack,
     /// The lane's limit until it hits something.
     t: F8,
     key: [u64; LANES],
@@ -532,7 +611,7 @@ fn intersect_packet(
 /// The instance layer of an any-hit packet.
 struct AnyInstance<'a> {
     scene: &'a RenderScene,
-    stack: &'a mut Vec<Entry>,
+    stack: &'a mut Stack,
     t_max: F8,
     blocked: u8,
 }
@@ -621,26 +700,14 @@ fn occluded_packet(
     any.blocked
 }
 
-/// Whether rays `first..first + n` share a direction octant, so that they
-/// travel well together.
-#[inline(always)]
-fn coherent(rays: &RayBatch, first: usize, n: usize) -> bool {
-    // As the box test sees it: `-0.0` is positive.
-    let neg = |x: f32| (x + 0.0).is_sign_negative() as u8;
-    let sign = |i: usize| neg(rays.dx[i]) | (neg(rays.dy[i]) << 1) | (neg(rays.dz[i]) << 2);
-    let s = sign(first);
-    (first + 1..first + n).all(|i| sign(i) == s)
-}
-
 /// `rays[range]` in groups of eight consecutive rays (fewer at the end):
-/// `(first, n, packet)`, `packet` where the group is worth tracing as one
-/// (more than one ray, one octant).
+/// `(first, n)`.
 #[inline(always)]
-fn groups(rays: &RayBatch, range: Range<usize>) -> impl Iterator<Item = (usize, usize, bool)> + '_ {
-    range.clone().step_by(LANES).map(move |first| {
-        let n = LANES.min(range.end - first);
-        (first, n, n > 1 && coherent(rays, first, n))
-    })
+fn groups(range: Range<usize>) -> impl Iterator<Item = (usize, usize)> {
+    range
+        .clone()
+        .step_by(LANES)
+        .map(move |first| (first, LANES.min(range.end - first)))
 }
 
 dispatched! {
@@ -665,17 +732,10 @@ fn intersect_batch_impl(
     stacks: &mut PacketStacks,
     mut out: impl FnMut(usize, Hit),
 ) {
-    for (first, n, packet) in groups(rays, range) {
-        if packet {
-            let hits = intersect_packet(scene, rays, first, n, stacks);
-            for (i, h) in hits[..n].iter().enumerate() {
-                out(first + i, *h);
-            }
-        } else {
-            for i in first..first + n {
-                let (o, d) = (rays.origin(i), rays.direction(i));
-                out(i, intersect_impl(scene, o, d, rays.t_max[i]));
-            }
+    for (first, n) in groups(range) {
+        let hits = intersect_packet(scene, rays, first, n, stacks);
+        for (i, h) in hits[..n].iter().enumerate() {
+            out(first + i, *h);
         }
     }
 }
@@ -701,17 +761,10 @@ fn occluded_batch_impl(
     stacks: &mut PacketStacks,
     mut out: impl FnMut(usize, bool),
 ) {
-    for (first, n, packet) in groups(rays, range) {
-        if packet {
-            let blocked = occluded_packet(scene, rays, first, n, stacks);
-            for i in 0..n {
-                out(first + i, blocked & (1 << i) != 0);
-            }
-        } else {
-            for i in first..first + n {
-                let (o, d) = (rays.origin(i), rays.direction(i));
-                out(i, occluded_impl(scene, o, d, rays.t_max[i]));
-            }
+    for (first, n) in groups(range) {
+        let blocked = occluded_packet(scene, rays, first, n, stacks);
+        for i in 0..n {
+            out(first + i, blocked & (1 << i) != 0);
         }
     }
 }
