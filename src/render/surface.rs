@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3, Vec3A, Vec4};
 
 use super::scene::{Blas, InstanceShape, RenderScene};
 use super::trace::Hit;
-use crate::geom::float::gamma;
+use crate::geom::float::{floor_i64, gamma};
 use crate::geom::offset::{transform_point_with_error, transform_ray};
 use crate::material::{Albedo, Material};
 
@@ -166,7 +166,7 @@ fn base_albedo(scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
             // World coordinates in f64: the checker is anchored to the world.
             let x = scene.origin.x + p.x as f64;
             let z = scene.origin.z + p.z as f64;
-            let cell = (x / size).floor() as i64 + (z / size).floor() as i64;
+            let cell = floor_i64(x / size).wrapping_add(floor_i64(z / size));
             if cell.rem_euclid(2) == 0 { a } else { b }
         }
     }
