@@ -29,7 +29,11 @@ pub fn difference_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
 #[inline(always)]
 pub fn floor_i64(x: f64) -> i64 {
     let i = x as i64;
-    if (i as f64) > x { i.saturating_sub(1) } else { i }
+    if (i as f64) > x {
+        i.saturating_sub(1)
+    } else {
+        i
+    }
 }
 
 #[cfg(test)]

@@ -30,6 +30,8 @@ pub mod tiles;
 pub mod trace;
 pub mod waves;
 
+use std::sync::{Mutex, PoisonError};
+
 use glam::Vec3;
 use rayon::prelude::*;
 
@@ -43,6 +45,11 @@ use waves::{Context, NoObserver, Workspace, render_tile};
 
 /// Renders a frame on the current rayon pool. `progress` is called once per
 /// finished tile with the number of tiles done so far in that call (1).
+///
+/// Every tile is a job of its own, so a worker that runs out of tiles can
+/// take any tile not yet started: with rayon's default split into a few
+/// long jobs, one worker rendered alone for the last 2 of 9 s of
+/// glass_floor at 1080p. Each worker keeps one workspace for all its tiles.
 pub fn render_frame(
     scene: &RenderScene,
     settings: &RenderSettings,
@@ -50,23 +57,29 @@ pub fn render_frame(
 ) -> (Film, RenderStats) {
     let ctx = Context { scene, settings };
     let rays = rays_per_tile(settings);
+    let workers = rayon::current_num_threads();
+    let workspaces: Vec<Mutex<(Workspace, AdaptiveWorkspace)>> = (0..workers)
+        .map(|_| Mutex::new((Workspace::new(rays), AdaptiveWorkspace::default())))
+        .collect();
     let blocks: Vec<(Tile, Vec<Vec3>, RenderStats)> = tiles(settings)
         .par_iter()
-        .map_init(
-            || (Workspace::new(rays), AdaptiveWorkspace::default()),
-            |(ws, aws), &tile| {
-                let mut block = vec![Vec3::ZERO; (tile.width * tile.height) as usize];
-                let mut stats = RenderStats::default();
-                match settings.adaptive {
-                    None => render_tile(ctx, tile, ws, &mut block, &mut stats, &mut NoObserver),
-                    Some(a) => {
-                        render_tile_adaptive(ctx, a, tile, (ws, aws), &mut block, &mut stats)
-                    }
-                }
-                progress(1);
-                (tile, block, stats)
-            },
-        )
+        .with_max_len(1)
+        .map(|&tile| {
+            // Only this worker takes this lock: it is never contended.
+            let worker = rayon::current_thread_index().unwrap_or(0) % workers;
+            let mut guard = workspaces[worker]
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner);
+            let (ws, aws) = &mut *guard;
+            let mut block = vec![Vec3::ZERO; (tile.width * tile.height) as usize];
+            let mut stats = RenderStats::default();
+            match settings.adaptive {
+                None => render_tile(ctx, tile, ws, &mut block, &mut stats, &mut NoObserver),
+                Some(a) => render_tile_adaptive(ctx, a, tile, (ws, aws), &mut block, &mut stats),
+            }
+            progress(1);
+            (tile, block, stats)
+        })
         .collect();
     let mut film = Film::new(settings.width, settings.height);
     let mut stats = RenderStats::default();

@@ -86,8 +86,11 @@ pub fn render_recursive(
     let rules = SpawnRules::for_sample(settings, 1.0 / n);
     let inv_w = 1.0 / settings.width as f32;
     let inv_h = 1.0 / settings.height as f32;
+    // One row per job, so that no worker idles at the end (as the wave
+    // loop's tiles, see `render_frame`).
     let rows: Vec<(Vec<Vec3>, RenderStats)> = (0..settings.height)
         .into_par_iter()
+        .with_max_len(1)
         .map(|y| {
             let mut stats = RenderStats::default();
             let mut walk = Recursion {
