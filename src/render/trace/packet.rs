@@ -17,7 +17,7 @@
 //! the single-ray kernel's hits, bit for bit.
 //!
 //! Rays that part ways leave the packet: a node that at most
-//! [`LANE_WALK_MAX`] lanes reach is walked by each of them alone, with the
+//! `LANE_WALK_MAX` (two) lanes reach is walked by each of them alone, with the
 //! one-ray node test over eight children at once (Benthin, Wald, Woop,
 //! Ernst and Mark 2012). So coherent rays (camera rays of neighbouring
 //! pixels, shadow rays toward one light) share the whole walk, and
@@ -712,8 +712,8 @@ fn groups(range: Range<usize>) -> impl Iterator<Item = (usize, usize)> {
 
 dispatched! {
     /// The closest hit of every ray of `rays[range]`, in order, through `out(i, hit)`:
-    /// groups of eight whose directions share an octant go as packets, other
-    /// rays one at a time. The hits are [`super::intersect`]'s, bit for bit.
+    /// each group of eight consecutive rays goes as a packet. The hits are
+    /// [`super::intersect`]'s, bit for bit.
     /// Dispatched at run time like it.
     pub fn intersect_batch / intersect_batch_avx2 / intersect_batch_scalar(
         scene: &RenderScene,
