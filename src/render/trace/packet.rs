@@ -292,12 +292,7 @@ fn walk_lane(
     leaf: &mut impl Leaf,
 ) -> u8 {
     let bit = 1u8 << i;
-    let mut ray = BoxRay {
-        origin: rays.origin(i),
-        inv_dir: Vec3A::new(rays.inv[0][i], rays.inv[1][i], rays.inv[2][i]),
-        dir: Vec3A::ZERO,
-        t_max: 0.0,
-    };
+    let mut ray = BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]);
     stack.clear();
     stack.push((f32::NEG_INFINITY, root));
     while let Some((t, n)) = stack.pop() {
