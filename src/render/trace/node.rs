@@ -5,9 +5,9 @@
 //!
 //! The CWBVH stores each child box as 8-bit offsets on a per-node grid, so
 //! a traversal decodes and widens 48 planes at every node it visits, for
-//! every ray. Here that is done once: a node test is six subtractions and
-//! multiplications, four maxima and minima and one comparison across the
-//! eight children. The tree, its child order and its child metadata are
+//! every ray. Here that is done once: a node test is, per axis, two
+//! subtractions, two multiplications, a maximum and a minimum, then one
+//! comparison, each across the eight children at once. The tree, its child order and its child metadata are
 //! obvhs' own, so obvhs' `traverse!` macro walks it unchanged and visits
 //! children in the CWBVH's octant order.
 
@@ -56,6 +56,10 @@ pub struct Node8 {
     pub imask: u8,
     pub child_meta: [u8; 8],
 }
+
+// `prefetch` asks for four cache lines: a node, 32-byte aligned, spans
+// four whatever its offset in a line.
+const _: () = assert!(size_of::<Node8>() == 224);
 
 impl Node8 {
     /// `node`'s child boxes as conservative planes. Each decodes as
