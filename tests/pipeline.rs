@@ -271,6 +271,21 @@ fn negative_zero_direction_components_still_hit() {
 }
 
 #[test]
+fn translated_objects_move_rays_without_matrix_products() {
+    // The classic scene places its floor and spheres by translations alone:
+    // their transforms, both ways, must come out of extraction with an
+    // identity linear part bit for bit (no -0.0 from the inversion), or the
+    // shortcut of `RayTransform` never runs.
+    let mut scene = common::scene("whitted.ron");
+    let rs = common::extract(&mut scene);
+    assert_eq!(rs.instances.len(), 3);
+    for inst in &rs.instances {
+        assert!(inst.to_local.is_translation(), "{:?}", inst.to_local);
+        assert!(inst.to_world.is_translation(), "{:?}", inst.to_world);
+    }
+}
+
+#[test]
 fn mirrored_meshes_keep_outward_normals() {
     // A unit cube with counter-clockwise outward faces, under a plain and a
     // mirroring (negative determinant) scale: rays from outside always meet

@@ -32,13 +32,89 @@ pub fn transform_point_with_error(m: &Affine3A, p: Vec3A, p_err: Vec3A) -> (Vec3
 #[inline(always)]
 pub fn transform_ray(m: &Affine3A, o: Vec3A, d: Vec3A) -> (Vec3A, Vec3A, f32) {
     let (o2, o_err) = transform_point_with_error(m, o, Vec3A::ZERO);
-    let d2 = m.transform_vector3a(d);
+    finish_ray(o2, o_err, m.transform_vector3a(d))
+}
+
+/// The end of [`transform_ray`]: the transformed origin `o2` (error
+/// `o_err`) moved along the transformed direction `d2` to the edge of its
+/// error.
+#[inline(always)]
+fn finish_ray(o2: Vec3A, o_err: Vec3A, d2: Vec3A) -> (Vec3A, Vec3A, f32) {
     let len2 = d2.length_squared();
     if len2 > 0.0 {
         let dt = d2.abs().dot(o_err) / len2;
         (o2 + d2 * dt, d2, dt)
     } else {
         (o2, d2, 0.0)
+    }
+}
+
+/// An affine transform prepared for rays and points, knowing whether its
+/// linear part is exactly the identity: then a ray or point is moved by
+/// additions alone, with [`transform_ray`]'s and
+/// [`transform_point_with_error`]'s results bit for bit (for finite
+/// inputs), instead of three matrix products. Objects placed by a
+/// translation (the classic scene's spheres and floor) are the common case.
+#[derive(Clone, Copy, Debug)]
+pub struct RayTransform {
+    pub affine: Affine3A,
+    /// Whether `affine.matrix3` is the identity, bit for bit (a `-0.0` off
+    /// the diagonal changes the signs of zeros, so it does not count).
+    translation_only: bool,
+}
+
+impl RayTransform {
+    pub fn new(affine: Affine3A) -> Self {
+        let bits = |m: &glam::Mat3A| m.to_cols_array().map(f32::to_bits);
+        Self {
+            affine,
+            translation_only: bits(&affine.matrix3) == bits(&glam::Mat3A::IDENTITY),
+        }
+    }
+
+    /// Whether the linear part is exactly the identity.
+    #[inline]
+    pub fn is_translation(&self) -> bool {
+        self.translation_only
+    }
+
+    /// [`transform_ray`] by this transform.
+    #[inline(always)]
+    pub fn ray(&self, o: Vec3A, d: Vec3A) -> (Vec3A, Vec3A, f32) {
+        if self.translation_only {
+            let (o2, o_err) = self.point_with_error(o, Vec3A::ZERO);
+            finish_ray(o2, o_err, identity_times(d))
+        } else {
+            transform_ray(&self.affine, o, d)
+        }
+    }
+
+    /// [`transform_point_with_error`] by this transform.
+    #[inline(always)]
+    pub fn point_with_error(&self, p: Vec3A, p_err: Vec3A) -> (Vec3A, Vec3A) {
+        if self.translation_only {
+            // The general formula with every product by the identity (and
+            // by its absolute value, the identity too) replaced by its value.
+            let t = self.affine.translation;
+            let err = (gamma(3) + 1.0) * identity_times(p_err)
+                + gamma(3) * (identity_times(p.abs()) + t.abs());
+            (identity_times(p) + t, err)
+        } else {
+            transform_point_with_error(&self.affine, p, p_err)
+        }
+    }
+}
+
+/// `I v`, rounded as glam's matrix product rounds it, for finite `v`: each
+/// component is the sum of `1 * v_i` and two zeros carrying the other
+/// components' signs, so it is `v_i` except where `v_i` is a zero, which
+/// is `-0.0` only when all three components are negative.
+#[inline(always)]
+fn identity_times(v: Vec3A) -> Vec3A {
+    if v.is_negative_bitmask() == 0b111 {
+        v
+    } else {
+        v + Vec3A::ZERO
     }
 }
 
@@ -109,6 +185,95 @@ mod tests {
         assert!(
             diff.x <= e.x && diff.y <= e.y && diff.z <= e.z,
             "{diff} vs {e}"
+        );
+    }
+
+    /// A tiny deterministic generator (xorshift), so the test needs no
+    /// dependency and fails the same way every time.
+    struct Rng(u32);
+    impl Rng {
+        fn next(&mut self) -> u32 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 17;
+            self.0 ^= self.0 << 5;
+            self.0
+        }
+        /// A finite value of any sign and scale, often a signed zero, a
+        /// subnormal or an exact integer.
+        fn value(&mut self) -> f32 {
+            let sign = if self.next() & 1 == 0 { 1.0 } else { -1.0 };
+            sign * match self.next() % 6 {
+                0 => 0.0,
+                1 => f32::from_bits(self.next() % 0x0080_0000),
+                2 => (self.next() % 9) as f32,
+                _ => {
+                    let e = (self.next() % 80) as i32 - 40;
+                    (self.next() as f32 / u32::MAX as f32) * 2f32.powi(e)
+                }
+            }
+        }
+        fn vec(&mut self) -> Vec3A {
+            vec3a(self.value(), self.value(), self.value())
+        }
+    }
+
+    fn bits(v: Vec3A) -> [u32; 3] {
+        v.to_array().map(f32::to_bits)
+    }
+
+    #[test]
+    fn translations_move_rays_and_points_as_the_full_transform_bit_for_bit() {
+        let mut rng = Rng(0x9e37_79b9);
+        let mut zeros = 0;
+        for _ in 0..200_000 {
+            let t = rng.vec();
+            let m = Affine3A::from_translation(t.into());
+            let rt = RayTransform::new(m);
+            assert!(rt.is_translation());
+            let (o, d, e) = (rng.vec(), rng.vec(), rng.vec().abs());
+            zeros += (d.cmpeq(Vec3A::ZERO).bitmask() != 0) as u32;
+            let (o1, d1, dt1) = rt.ray(o, d);
+            let (o2, d2, dt2) = transform_ray(&m, o, d);
+            assert_eq!(
+                (bits(o1), bits(d1), dt1.to_bits()),
+                (bits(o2), bits(d2), dt2.to_bits()),
+                "t {t} o {o} d {d}"
+            );
+            let (p1, e1) = rt.point_with_error(o, e);
+            let (p2, e2) = transform_point_with_error(&m, o, e);
+            assert_eq!((bits(p1), bits(e1)), (bits(p2), bits(e2)), "t {t} p {o}");
+        }
+        // The signs of zeros are what the shortcut has to get right.
+        assert!(zeros > 50_000, "{zeros}");
+    }
+
+    #[test]
+    fn only_an_exact_identity_counts_as_a_translation() {
+        let t = Vec3::new(1.0, 2.0, 3.0);
+        assert!(
+            !RayTransform::new(Affine3A::from_scale_rotation_translation(
+                Vec3::splat(2.0),
+                Quat::IDENTITY,
+                t
+            ))
+            .is_translation()
+        );
+        assert!(
+            !RayTransform::new(Affine3A::from_rotation_translation(
+                Quat::from_rotation_y(1e-3),
+                t
+            ))
+            .is_translation()
+        );
+        // A -0.0 off the diagonal turns the sign of some zero results.
+        let mut m = Affine3A::from_translation(t);
+        m.matrix3.x_axis.y = -0.0;
+        assert!(!RayTransform::new(m).is_translation());
+        let (o, d) = (vec3a(0.0, -0.0, 1.0), vec3a(1.0, -0.0, -1.0));
+        let (_, d_full, _) = transform_ray(&m, o, d);
+        assert_ne!(
+            bits(d_full),
+            bits(Affine3A::from_translation(t).transform_vector3a(d))
         );
     }
 }

@@ -7,9 +7,10 @@
 
 use std::sync::Arc;
 
-use glam::{Affine3A, DVec3, Mat3A, Vec2, Vec3, Vec3A, Vec4};
+use glam::{DVec3, Mat3A, Vec2, Vec3, Vec3A, Vec4};
 use obvhs::aabb::Aabb;
 
+use crate::geom::offset::RayTransform;
 pub use crate::light::RenderLight;
 use crate::material::Material;
 /// The BVH layout the kernels walk, built by the systems from obvhs' CWBVH.
@@ -51,8 +52,8 @@ pub enum InstanceShape {
 pub struct Instance {
     pub shape: InstanceShape,
     /// Local to render space (world minus `origin`).
-    pub to_world: Affine3A,
-    pub to_local: Affine3A,
+    pub to_world: RayTransform,
+    pub to_local: RayTransform,
     /// Inverse transpose of `to_world`'s linear part, for normals.
     pub normal_to_world: Mat3A,
     /// First of this instance's entries in `RenderScene::material_slots`.

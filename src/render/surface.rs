@@ -7,7 +7,6 @@ use glam::{Vec2, Vec3, Vec3A, Vec4};
 use super::scene::{Blas, InstanceShape, RenderScene};
 use super::trace::Hit;
 use crate::geom::float::{floor_i64, gamma};
-use crate::geom::offset::{transform_point_with_error, transform_ray};
 use crate::material::{Albedo, Material};
 
 /// A surface point in render space.
@@ -33,20 +32,26 @@ pub struct Surface {
 /// Reconstructs the surface point of `hit` for the ray `o + t d`.
 pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
     let inst = &scene.instances[hit.instance as usize];
-    let (ol, dl, dt) = transform_ray(&inst.to_local, o, d);
-    let tl = hit.t - dt;
+    // The hit's local ray, for the analytic shapes (a triangle's point
+    // comes from its barycentrics).
+    let local = || {
+        let (ol, dl, dt) = inst.to_local.ray(o, d);
+        (ol, dl, hit.t - dt)
+    };
     let mut slot = 0;
     let mut uv = [Vec2::ZERO; 2];
     let mut color = Vec3::ONE;
     let mut alpha = 1.0;
     let (pl, err_l, ngl, nsl) = match inst.shape {
         InstanceShape::Sphere { radius } => {
+            let (ol, dl, tl) = local();
             let p = ol + tl * dl;
             // Re-project onto the sphere: the error is then a few ulps of |p|.
             let p = p * (radius / p.length());
             (p, gamma(5) * p.abs(), p, p)
         }
         InstanceShape::Quad { .. } | InstanceShape::Plane => {
+            let (ol, dl, tl) = local();
             let mut p = ol + tl * dl;
             let err = gamma(5) * (ol.abs() + (tl * dl).abs());
             p.y = 0.0;
@@ -86,7 +91,7 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
             (p, err, ng, ns)
         }
     };
-    let (p, p_err) = transform_point_with_error(&inst.to_world, pl, err_l);
+    let (p, p_err) = inst.to_world.point_with_error(pl, err_l);
     let ng = (inst.normal_to_world * ngl).normalize_or_zero();
     let mut ns = (inst.normal_to_world * nsl).normalize_or_zero();
     if ns == Vec3A::ZERO {

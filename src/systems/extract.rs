@@ -9,6 +9,7 @@ use hecs::{Entity, World};
 
 use super::accel::{AccelFrame, BlasHandle};
 use super::plan::FramePlan;
+use crate::geom::offset::RayTransform;
 use crate::light::Light;
 use crate::material::Material;
 use crate::render::scene::{
@@ -97,8 +98,8 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: &FramePlan, origin: DVec3
             }
         };
         let m = to_render * global;
-        let to_world = to_f32_affine(&m);
-        let to_local = to_f32_affine(&m.inverse());
+        let to_world = RayTransform::new(to_f32_affine(&m));
+        let to_local = RayTransform::new(to_f32_affine(&m.inverse()));
         let normal_to_world = Mat3A::from(m.matrix3.inverse().transpose().as_mat3());
         instances.push(Instance {
             shape,
@@ -179,7 +180,7 @@ fn emitters(
         if radiance.max_element() <= 0.0 {
             return;
         }
-        let [a, b, c] = local.map(|p| inst.to_world.transform_point3a(p));
+        let [a, b, c] = local.map(|p| inst.to_world.affine.transform_point3a(p));
         let n = inst.normal_to_world * front;
         let v = if (b - a).cross(c - a).dot(n) >= 0.0 {
             [a, b, c]
@@ -199,7 +200,7 @@ fn emitters(
     };
     match inst.shape {
         InstanceShape::Sphere { radius } => {
-            let l = inst.to_world.matrix3;
+            let l = inst.to_world.affine.matrix3;
             let (x, y, z) = (l.x_axis, l.y_axis, l.z_axis);
             let len = x.length();
             let similar = (y.length() - len).abs() <= 1e-6 * len
@@ -210,7 +211,7 @@ fn emitters(
             if similar {
                 return vec![Emitter {
                     shape: EmitterShape::Sphere {
-                        center: inst.to_world.translation,
+                        center: inst.to_world.affine.translation,
                         radius: radius * len,
                     },
                     radiance: flat(m),

@@ -58,7 +58,6 @@ use obvhs::traverse;
 use super::scene::{Blas, Instance, InstanceShape, RenderScene};
 use super::surface::{alpha, triangle_attributes};
 use crate::geom::intersect;
-use crate::geom::offset::transform_ray;
 use crate::material::AlphaMode;
 
 /// A closest hit. `instance == NO_HIT` is a miss.
@@ -296,7 +295,7 @@ fn intersect_instance(
     d: Vec3A,
     t_max: f32,
 ) -> Option<(f32, u32, f32, f32)> {
-    let (ol, dl, dt) = transform_ray(&inst.to_local, o, d);
+    let (ol, dl, dt) = inst.to_local.ray(o, d);
     let tl_max = local_bound(t_max, dt);
     let local = match inst.shape {
         InstanceShape::Sphere { radius } => {
@@ -324,7 +323,7 @@ fn intersect_instance(
 fn occludes_instance(scene: &RenderScene, inst: &Instance, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     match inst.shape {
         InstanceShape::Mesh(m) => {
-            let (ol, dl, dt) = transform_ray(&inst.to_local, o, d);
+            let (ol, dl, dt) = inst.to_local.ray(o, d);
             let blas = &scene.meshes[m as usize];
             if inst.filtered {
                 blas_any_by(blas, ol, dl, t_max - dt, |h| {

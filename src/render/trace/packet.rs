@@ -35,7 +35,6 @@ use super::{
     occludes_instance, valid_ray,
 };
 use crate::geom::intersect::{self, Rays8};
-use crate::geom::offset::transform_ray;
 use crate::render::rays::RayBatch;
 use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
 
@@ -467,13 +466,13 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
 }
 
 /// The `lanes` of render-space packet `world` in `inst`'s local frame, as
-/// `transform_ray` moves each ray, and each lane's parameter shift.
+/// [`Instance::to_local`] moves each ray, and each lane's parameter shift.
 #[inline(always)]
 fn local_rays(inst: &Instance, world: &Packet, lanes_in: u8) -> (Rays8, F8) {
     let mut local = Rays8::default();
     let mut dt = [0.0f32; LANES];
     for i in lanes(lanes_in) {
-        let (ol, dl, s) = transform_ray(&inst.to_local, world.origin(i), world.dir(i));
+        let (ol, dl, s) = inst.to_local.ray(world.origin(i), world.dir(i));
         for a in 0..3 {
             local.o[a][i] = ol[a];
             local.d[a][i] = dl[a];
@@ -549,7 +548,7 @@ impl Leaf for ClosestInstances<'_> {
         let mut bound = [0.0f32; LANES];
         let mut dt = [0.0f32; LANES];
         for i in lanes(hit) {
-            let (ol, dl, s) = transform_ray(&inst.to_local, world.origin(i), world.dir(i));
+            let (ol, dl, s) = inst.to_local.ray(world.origin(i), world.dir(i));
             local.set(i, ol, dl, 0.0);
             bound[i] = local_bound(self.t[i], s);
             dt[i] = s;
@@ -647,7 +646,7 @@ impl Leaf for AnyInstance<'_> {
         let mut local = Packet::default();
         let mut tl = [0.0f32; LANES];
         for i in lanes(hit) {
-            let (ol, dl, dt) = transform_ray(&inst.to_local, world.origin(i), world.dir(i));
+            let (ol, dl, dt) = inst.to_local.ray(world.origin(i), world.dir(i));
             local.set(i, ol, dl, 0.0);
             tl[i] = self.t_max[i] - dt;
         }
