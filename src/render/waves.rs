@@ -3,8 +3,8 @@
 //! camera rays -> loop { intersect -> shade -> shadow any-hit (point-like
 //! lights, then area lights) -> next wave }
 //!
-//! Waves and opaque shadow batches are traced eight rays at a time where
-//! their directions agree (`trace::packet`).
+//! Waves and opaque shadow batches are traced eight consecutive rays at a
+//! time, as packets (`trace::packet`).
 //!
 //! Whitted's model is linear in the reflected and refracted radiance, so the
 //! recursion flattens into independent weighted rays: each hit adds

@@ -105,6 +105,12 @@ impl Node8 {
         self.imask & (1 << c) == 0
     }
 
+    /// How many child slots are not empty.
+    #[inline(always)]
+    pub fn child_count(&self) -> u32 {
+        self.child_meta.iter().filter(|&&m| m != 0).count() as u32
+    }
+
     /// Whether child slot `c` is empty.
     #[inline(always)]
     pub fn is_empty(&self, c: usize) -> bool {
@@ -201,6 +207,94 @@ impl Node8 {
             prefetch(&nodes[self.child_node_index(c) as usize]);
         }
         self.hit_mask(m, oct_inv4)
+    }
+}
+
+/// A packet of rays whose directions have one sign per axis, as intervals:
+/// per axis, the range of the lanes' origins and of their inverse
+/// directions (the interval-arithmetic frustum of Boulos, Edwards, Butler,
+/// Shirley and Wald 2007, "Packet-based Whitted and distribution ray
+/// tracing"). [`Node8::children_hit_interval`] tests it against eight
+/// children at once, as one ray is tested.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RayInterval {
+    /// Per axis, whether the lanes' `inv` are negative (the high plane is
+    /// where they enter).
+    pub negative: [bool; 3],
+    pub o_lo: [f32; 3],
+    pub o_hi: [f32; 3],
+    pub inv_lo: [f32; 3],
+    pub inv_hi: [f32; 3],
+}
+
+impl RayInterval {
+    /// The interval of the `lanes` (at least one) of origins `o` and
+    /// inverse directions `inv`, `inv` having one sign per axis over them
+    /// (where `negative` says).
+    #[inline(always)]
+    pub fn new(o: &[F8; 3], inv: &[F8; 3], lanes: u8, negative: [bool; 3]) -> Self {
+        let mut r = Self {
+            negative,
+            o_lo: [f32::INFINITY; 3],
+            o_hi: [f32::NEG_INFINITY; 3],
+            inv_lo: [f32::INFINITY; 3],
+            inv_hi: [f32::NEG_INFINITY; 3],
+        };
+        let mut m = lanes;
+        while m != 0 {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            for a in 0..3 {
+                r.o_lo[a] = r.o_lo[a].min(o[a][i]);
+                r.o_hi[a] = r.o_hi[a].max(o[a][i]);
+                r.inv_lo[a] = r.inv_lo[a].min(inv[a][i]);
+                r.inv_hi[a] = r.inv_hi[a].max(inv[a][i]);
+            }
+        }
+        r
+    }
+}
+
+impl Node8 {
+    /// The children that some ray of `rays` may enter before `t_max`: every
+    /// child that [`Node8::children_hit`] finds for one of its rays (with
+    /// that ray's `t_max` at most `t_max`), and perhaps others.
+    ///
+    /// Each bound is the slab test's own arithmetic on the interval's
+    /// extreme ends, so it bounds each ray's rounded result: rounding is
+    /// monotone, and the entry distance `fl(fl(p - o) * inv)` of a ray is
+    /// at least `fl(fl(p - o_max) * inv_ext)` (`inv_ext` the least `inv`
+    /// where `p - o_max >= 0`, the greatest elsewhere), its exit at most
+    /// the mirror image. A NaN bound (`0 * inf`) is dropped, which only
+    /// widens the interval, as the slab test drops it.
+    #[inline(always)]
+    pub fn children_hit_interval(&self, rays: &RayInterval, t_max: f32) -> u8 {
+        let mut t_near = [0.0f32; 8];
+        let mut t_far = [f32::INFINITY; 8];
+        for a in 0..3 {
+            let (near, far, o_near, o_far) = if rays.negative[a] {
+                (&self.hi[a], &self.lo[a], rays.o_lo[a], rays.o_hi[a])
+            } else {
+                (&self.lo[a], &self.hi[a], rays.o_hi[a], rays.o_lo[a])
+            };
+            let (inv_lo, inv_hi) = (rays.inv_lo[a], rays.inv_hi[a]);
+            for c in 0..8 {
+                let x = near[c] - o_near;
+                let enter = x * if x >= 0.0 { inv_lo } else { inv_hi };
+                t_near[c] = max(enter, t_near[c]);
+                let y = far[c] - o_far;
+                // Where `y` is zero, the multiplier of the greatest
+                // magnitude, so that a ray whose `0 * inf` is NaN (and
+                // drops the bound) is not bounded by another ray's zero.
+                let up = y > 0.0 || (y == 0.0 && !rays.negative[a]);
+                let leave = y * if up { inv_hi } else { inv_lo };
+                t_far[c] = min(leave, t_far[c]);
+            }
+        }
+        for f in &mut t_far {
+            *f = min(*f * WIDEN_FAR, t_max);
+        }
+        le_mask(&t_near, &t_far)
     }
 }
 
@@ -522,6 +616,94 @@ mod tests {
                 }
             }
             assert!(tested > 1000, "scene {k}: only {tested} boxes entered");
+        }
+    }
+
+    /// The interval test keeps every child that one of its rays hits, on
+    /// packets that share an octant: spread or shared origins, rays lying
+    /// in child planes, zero and subnormal direction components.
+    #[test]
+    fn interval_test_keeps_every_child_a_lane_hits() {
+        for (k, &(centre, size)) in SCENES.iter().enumerate() {
+            let (_, bvh) = cwbvh(centre, size, 200 + k as u64);
+            let wide = Bvh8::new(bvh);
+            let mut s = Stream(50 + k as u64);
+            let (mut kept, mut culled) = (0u64, 0u64);
+            for _ in 0..1500 {
+                let base_o = s.point(centre - Vec3A::splat(size), 3.0 * size);
+                let base_d = s.point(Vec3A::splat(-0.5), 1.0);
+                let spread = [0.0, 1e-3, 0.1][(s.next() * 3.0) as usize];
+                let plane_node = &wide.nodes[(s.next() * wide.nodes.len() as f32) as usize];
+                let plane_child = (s.next() * 8.0) as usize;
+                let mut o = [[0.0f32; 8]; 3];
+                let mut inv = [[0.0f32; 8]; 3];
+                let mut t_max = [0.0f32; 8];
+                let mut negative = [false; 3];
+                let mut rays = Vec::new();
+                for i in 0..8 {
+                    let mut jitter = |scale: f32| (s.point(Vec3A::ZERO, 1.0) - 0.5) * scale;
+                    let mut oi = base_o + jitter(spread * size);
+                    let mut di = base_d + jitter(spread);
+                    for a in 0..3 {
+                        // One sign per axis, as the walk requires.
+                        di[a] = di[a].abs().copysign(base_d[a]);
+                    }
+                    match (s.next() * 6.0) as u32 {
+                        // In a face plane of a child, flat along that axis
+                        // or nearly so (a subnormal inverts to infinity).
+                        0 | 1 if !plane_node.is_empty(plane_child) => {
+                            let a = (s.next() * 3.0) as usize;
+                            oi[a] = if s.next() < 0.5 {
+                                plane_node.lo[a][plane_child]
+                            } else {
+                                plane_node.hi[a][plane_child]
+                            };
+                            // (A zero is +0.0 to the box test: positive.)
+                            di[a] = if base_d[a] < 0.0 {
+                                -1e-40
+                            } else {
+                                [0.0, 1e-40][(s.next() * 2.0) as usize]
+                            };
+                        }
+                        _ => {}
+                    }
+                    let ti = if s.next() < 0.3 {
+                        f32::INFINITY
+                    } else {
+                        s.next() * 4.0 * size
+                    };
+                    let ray = BoxRay::new(oi, di, ti);
+                    for a in 0..3 {
+                        o[a][i] = oi[a];
+                        inv[a][i] = ray.inv_dir[a];
+                    }
+                    t_max[i] = ti;
+                    rays.push(ray);
+                }
+                for a in 0..3 {
+                    negative[a] = inv[a][0] < 0.0;
+                    assert!(inv[a].iter().all(|&v| (v < 0.0) == negative[a]));
+                }
+                let interval = RayInterval::new(&o, &inv, 0xff, negative);
+                let t_all = t_max.iter().fold(0.0f32, |a, &b| a.max(b));
+                for node in &wide.nodes {
+                    let got = node.children_hit_interval(&interval, t_all);
+                    let want = rays.iter().fold(0, |m, r| m | node.children_hit(r));
+                    assert_eq!(
+                        want & !got,
+                        0,
+                        "scene {k}: the interval drops children {:08b}",
+                        want & !got
+                    );
+                    kept += want.count_ones() as u64;
+                    culled += (!got).count_ones() as u64;
+                }
+            }
+            // It tests something: children hit, and others culled.
+            assert!(
+                kept > 1000 && culled > 10 * kept,
+                "scene {k}: {kept} kept, {culled} culled"
+            );
         }
     }
 }

@@ -8,7 +8,10 @@
 //! once (the lane loop compiles to one AVX2 instruction per step under the
 //! runtime dispatch, to two SSE ones in the baseline build); when the lanes
 //! share a direction octant, each axis's entry plane is the same for all of
-//! them. A child is visited with the lanes that hit it, nearest first by
+//! them, and a node with four or more children is first tested against
+//! the lanes as one interval of origins and inverse directions (Boulos et
+//! al. 2007), eight children at once, so that only the children it may
+//! enter are tested lane by lane. A child is visited with the lanes that hit it, nearest first by
 //! the leading lane's entry distance; a lane leaves the packet when its
 //! any-hit query is answered, and a stacked node is re-culled against each
 //! lane's current best on the way out. Triangles and spheres are tested
@@ -29,7 +32,7 @@ use std::ops::Range;
 
 use glam::Vec3A;
 
-use super::node::{Bvh8, F8, Node8, WIDEN_FAR, le_mask, max, min, prefetch};
+use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, le_mask, max, min, prefetch};
 use super::{
     BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_instance, local_bound,
     occludes_instance, valid_ray,
@@ -66,6 +69,10 @@ struct Packet {
     /// lanes (see [`Packet::orient`]).
     uniform: bool,
     negative: [bool; 3],
+    /// Where `uniform`, the lanes `orient` saw as an interval, once a node
+    /// has asked for it.
+    interval: Option<RayInterval>,
+    oriented: u8,
 }
 
 impl Packet {
@@ -95,6 +102,16 @@ impl Packet {
             let want = if self.negative[a] { active } else { 0 };
             self.uniform &= m & active == want;
         }
+        self.interval = None;
+        self.oriented = active;
+    }
+
+    /// The lanes `orient` saw as an interval (they share an octant).
+    #[inline(always)]
+    fn interval(&mut self) -> &RayInterval {
+        self.interval.get_or_insert_with(|| {
+            RayInterval::new(&self.r.o, &self.inv, self.oriented, self.negative)
+        })
     }
 
     #[inline(always)]
@@ -139,6 +156,12 @@ pub struct PacketStacks {
 /// Benthin, Wald, Woop, Ernst and Mark 2012, "Combining single and packet
 /// ray tracing for arbitrary ray distributions".
 const LANE_WALK_MAX: u32 = 2;
+
+/// A node with at least this many children is first tested against the
+/// packet as one interval (where the lanes share an octant): that test
+/// costs about two children's lane-by-lane tests, and pays where it can
+/// cull several children.
+const INTERVAL_MIN_CHILDREN: u32 = 4;
 
 /// The lanes whose ray hits child `c` of `boxes`, and where each enters it:
 /// the slab test of [`Node8::children_hit`], lane by lane.
@@ -229,10 +252,18 @@ fn walk(bvh: &Bvh8, rays: &mut Packet, mut active: u8, stack: &mut Stack, leaf: 
             continue;
         }
         let node = &bvh.nodes[e.node as usize];
+        // Lanes that share an octant first test the children as one
+        // interval, and then only the children it may enter lane by lane.
+        let candidates = if rays.uniform && node.child_count() >= INTERVAL_MIN_CHILDREN {
+            let far = rays.cull.iter().fold(0.0f32, |a, &b| max(b, a));
+            node.children_hit_interval(rays.interval(), far)
+        } else {
+            0xff
+        };
         let mut inner = [(0.0f32, 0u32, 0u8); 8];
         let mut near = [[0.0f32; LANES]; 8];
         let mut n = 0;
-        for c in 0..8 {
+        for c in lanes(candidates) {
             if node.is_empty(c) {
                 continue;
             }
