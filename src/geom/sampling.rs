@@ -5,7 +5,7 @@
 //!   triangle (Arvo 1995, "Stratified sampling of spherical triangles", in
 //!   the robust form of pbrt-v4's `SampleSphericalTriangle`).
 //! - [`cone`]: uniform in solid angle inside a cone (a sphere light).
-//! - [`hash`]/[`unit`]: a stateless integer hash, so a hit's samples depend
+//! - [`hash`]/[`unit`](fn@unit): a stateless integer hash, so a hit's samples depend
 //!   only on the hit, never on the thread or tile order.
 
 use std::f64::consts::PI;

@@ -1,4 +1,4 @@
-//! Rendering a frame from a [`RenderScene`]: tiles ([`tiles`]) on rayon
+//! Rendering a frame from a [`RenderScene`]: tiles ([`tiles`](mod@tiles)) on rayon
 //! workers, each run through the breadth-first wave loop ([`waves`]) in its
 //! own buffers, into a [`Film`].
 //!
@@ -11,7 +11,7 @@
 //! - [`surface`]: hit reconstruction; [`shade`]: Whitted's local terms and
 //!   the secondary rays a hit spawns
 //! - [`waves`]: the wave loop; [`adaptive`]: Whitted's adaptive
-//!   anti-aliasing on top of it; [`reference`]: the recursive integrator
+//!   anti-aliasing on top of it; [`reference`](mod@reference): the recursive integrator
 //!   that checks it; [`capture`]: frozen ray sets for benchmarks
 //! - [`film`], [`stats`]: what a frame produces
 

@@ -111,8 +111,12 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     for p in &mesh.positions {
         bounds.extend((*p).into());
     }
+    let mut bvh = Bvh8::new(bvh);
+    // The triangles are stored in slot order: a slot indexes them directly,
+    // and the slot-to-input map is needed no more (4 bytes a triangle).
+    bvh.primitive_indices = Vec::new();
     Blas {
-        bvh: Bvh8::new(bvh),
+        bvh,
         triangles,
         normals,
         uvs,

@@ -42,7 +42,7 @@ macro_rules! dispatched {
             $imp($($arg),*)
         }
 
-        #[doc = concat!("[`", stringify!($name), "`] in the baseline build, whatever the CPU.")]
+        #[doc = concat!("[`", stringify!($name), "`](fn@", stringify!($name), ") in the baseline build, whatever the CPU.")]
         pub fn $scalar($($arg: $ty),*) $(-> $ret)? {
             $imp($($arg),*)
         }
@@ -449,7 +449,7 @@ impl Best {
 
 dispatched! {
     /// Whether anything blocks `o + t d` for `0 < t < t_max` (an any-hit
-    /// query), dispatched like [`intersect`].
+    /// query), dispatched like [`intersect`](fn@intersect).
     pub fn occluded / occluded_avx2 / occluded_scalar
         (scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool => occluded_impl
 }

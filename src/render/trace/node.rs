@@ -358,7 +358,8 @@ pub fn le_mask(a: &F8, b: &F8) -> u8 {
 pub struct Bvh8 {
     /// Named as in `CwBvh`, for obvhs' `traverse!`.
     pub nodes: Vec<Node8>,
-    /// Primitive slot to input primitive, as `CwBvh::primitive_indices`.
+    /// Primitive slot to input primitive, as `CwBvh::primitive_indices`
+    /// (the TLAS's; a BLAS drops it, its triangles stored in slot order).
     pub primitive_indices: Vec<u32>,
 }
 

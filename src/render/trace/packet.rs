@@ -738,7 +738,7 @@ fn groups(range: Range<usize>) -> impl Iterator<Item = (usize, usize)> {
 dispatched! {
     /// The closest hit of every ray of `rays[range]`, in order, through `out(i, hit)`:
     /// each group of eight consecutive rays goes as a packet. The hits are
-    /// [`super::intersect`]'s, bit for bit.
+    /// [`super::intersect`](fn@super::intersect)'s, bit for bit.
     /// Dispatched at run time like it.
     pub fn intersect_batch / intersect_batch_avx2 / intersect_batch_scalar(
         scene: &RenderScene,

@@ -8,9 +8,9 @@
 //! are base64-decoded, other URIs percent-decoded and required to stay
 //! inside the model's own folder.
 //!
-//! Files: [`read`] (the container and URIs), [`nodes`] (hierarchy,
-//! instancing, cameras, lights), [`mesh`], [`material`] (materials,
-//! textures, images), [`animation`].
+//! Files: `read` (the container and URIs), `nodes` (hierarchy,
+//! instancing, cameras, lights), `mesh`, `material` (materials,
+//! textures, images), `animation`.
 
 mod accessors;
 mod animation;

@@ -1,4 +1,4 @@
-//! RON scene files: the schema ([`format`]), where an item stands in the
+//! RON scene files: the schema ([`format`](mod@format)), where an item stands in the
 //! text ([`locate`], over [`scan`]), value checks ([`validate`]), conversion of each item
 //! ([`convert`]), animation tracks ([`tracks`]) and spawning ([`spawn`]).
 
