@@ -11,8 +11,8 @@
 //! them, and a node with four or more children is first tested against
 //! the lanes as one interval of origins and inverse directions (Boulos et
 //! al. 2007), eight children at once, so that only the children it may
-//! enter are tested lane by lane. A child is visited with the lanes that hit it, nearest first by
-//! the leading lane's entry distance; a lane leaves the packet when its
+//! enter are tested lane by lane. A child is visited with the lanes that
+//! hit it, nearest first by the leading lane's entry distance; a lane leaves the packet when its
 //! any-hit query is answered, and a stacked node is re-culled against each
 //! lane's current best on the way out. Triangles and spheres are tested
 //! eight lanes at a time with the one-ray tests' arithmetic per lane
