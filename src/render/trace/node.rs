@@ -7,9 +7,11 @@
 //! a traversal decodes and widens 48 planes at every node it visits, for
 //! every ray. Here that is done once: a node test is, per axis, two
 //! subtractions, two multiplications, a maximum and a minimum, then one
-//! comparison, each across the eight children at once. The tree, its child order and its child metadata are
-//! obvhs' own, so obvhs' `traverse!` macro walks it unchanged and visits
-//! children in the CWBVH's octant order.
+//! comparison, each across the eight children at once. The tree, its
+//! child order and its child metadata are obvhs' own, so obvhs'
+//! `traverse!` macro walks it unchanged and visits children in the CWBVH's
+//! octant order. [`RayInterval`] and [`Node8::children_hit_interval`] test
+//! a packet whose rays share an octant against the eight children at once.
 
 use glam::{UVec2, Vec3A};
 use obvhs::cwbvh::node::CwBvhNode;
