@@ -46,11 +46,18 @@ fn wave_kinds(c: &mut Criterion) {
     let mut stacks = PacketStacks::default();
     let mut packet = |batch: &RayBatch| {
         let mut sum = 0.0f32;
-        intersect_batch(&rs, batch, 0..batch.len(), &mut stacks, |_, h| {
-            if h.t.is_finite() {
-                sum += h.t
-            }
-        });
+        intersect_batch(
+            &rs,
+            batch,
+            0..batch.len(),
+            &mut stacks,
+            #[inline(always)]
+            |_, h| {
+                if h.t.is_finite() {
+                    sum += h.t
+                }
+            },
+        );
         sum
     };
     for (name, batch) in [
@@ -74,9 +81,14 @@ fn wave_kinds(c: &mut Criterion) {
     group.bench_function("shadow_any_hit/packet", |b| {
         b.iter(|| {
             let mut n = 0;
-            occluded_batch(&rs, shadow, 0..shadow.len(), &mut stacks, |_, o| {
-                n += o as u32
-            });
+            occluded_batch(
+                &rs,
+                shadow,
+                0..shadow.len(),
+                &mut stacks,
+                #[inline(always)]
+                |_, o| n += o as u32,
+            );
             n
         })
     });

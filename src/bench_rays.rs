@@ -101,12 +101,22 @@ pub fn trace_all(scene: &RenderScene, rays: &RayBatch, query: Query) -> u64 {
             let mut stacks = PacketStacks::default();
             let mut hits = 0u64;
             match query {
-                Query::Closest => intersect_batch(scene, rays, range, &mut stacks, |_, h| {
-                    hits += h.is_hit() as u64
-                }),
-                Query::Any => occluded_batch(scene, rays, range, &mut stacks, |_, blocked| {
-                    hits += blocked as u64
-                }),
+                Query::Closest => intersect_batch(
+                    scene,
+                    rays,
+                    range,
+                    &mut stacks,
+                    #[inline(always)]
+                    |_, h| hits += h.is_hit() as u64,
+                ),
+                Query::Any => occluded_batch(
+                    scene,
+                    rays,
+                    range,
+                    &mut stacks,
+                    #[inline(always)]
+                    |_, blocked| hits += blocked as u64,
+                ),
             }
             hits
         })

@@ -84,6 +84,57 @@ fn intersect(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     h
 }
 
+/// The packet kernels (both builds) on ray `(o, d)` in lane 0 of a packet
+/// whose other lanes go from `o` into the other seven octants, so that the
+/// lanes part ways at once: checked lane by lane against the baseline
+/// single-ray kernels, closest and any hit, in `rs` and in `together` (the
+/// same scene with `lane_walks_together` set, whose packets of mixed
+/// octants hand their lanes' walks over to `walk_lanes`).
+fn scattered(rs: &RenderScene, together: &RenderScene, o: Vec3A, d: Vec3A) {
+    let mut rays = RayBatch::with_capacity(LANES);
+    for k in 0..LANES {
+        let flip = Vec3A::new(
+            if k & 1 == 0 { 1.0 } else { -1.0 },
+            if k & 2 == 0 { 1.0 } else { -1.0 },
+            if k & 4 == 0 { 1.0 } else { -1.0 },
+        );
+        rays.push(o, d * flip, f32::INFINITY);
+    }
+    let mut stacks = PacketStacks::default();
+    for scene in [rs, together] {
+        let mut hits = Vec::new();
+        let mut blocked = Vec::new();
+        intersect_batch(scene, &rays, 0..LANES, &mut stacks, |i, h| {
+            hits.push((i, h))
+        });
+        intersect_batch_scalar(scene, &rays, 0..LANES, &mut stacks, |i, h| {
+            hits.push((i, h))
+        });
+        occluded_batch(scene, &rays, 0..LANES, &mut stacks, |i, b| {
+            blocked.push((i, b))
+        });
+        occluded_batch_scalar(scene, &rays, 0..LANES, &mut stacks, |i, b| {
+            blocked.push((i, b))
+        });
+        assert_eq!((hits.len(), blocked.len()), (2 * LANES, 2 * LANES));
+        for ((i, h), (j, b)) in hits.into_iter().zip(blocked) {
+            let (oi, di) = (rays.origin(i), rays.direction(i));
+            assert_eq!(
+                bits(&h),
+                bits(&intersect_scalar(scene, oi, di, f32::INFINITY)),
+                "scattered packet: lane {i} of {o} + t {d} (together: {})",
+                scene.lane_walks_together
+            );
+            let (oj, dj) = (rays.origin(j), rays.direction(j));
+            assert_eq!(
+                b,
+                occluded_scalar(scene, oj, dj, f32::INFINITY),
+                "scattered packet, any hit: lane {j} of {o} + t {d}"
+            );
+        }
+    }
+}
+
 /// `trace::occluded`, checked like [`intersect`].
 fn occluded(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     let h = wavetrace::render::trace::occluded(rs, o, d, t_max);
@@ -163,6 +214,8 @@ fn closed_mesh_misses(
         )],
     );
     let rs = common::extract(&mut scene);
+    let mut together = common::extract(&mut scene);
+    together.lane_walks_together = true;
     let edges: Vec<(u32, u32)> = scaled
         .indices
         .iter()
@@ -183,6 +236,9 @@ fn closed_mesh_misses(
         let d = (target - o).normalize();
         if !intersect(&rs, o, d, f32::INFINITY).is_hit() {
             misses += 1;
+        }
+        if i % 4 == 0 {
+            scattered(&rs, &together, o, d);
         }
     }
     misses

@@ -103,6 +103,25 @@ pub struct RenderScene {
     /// Shadow rays pass through transmissive surfaces, attenuated by kt
     /// (CONVENTIONS.md, the opt-in tinted shadows), instead of stopping.
     pub transmissive_shadows: bool,
+    /// Whether the meshes are too large for the caches
+    /// ([`LANE_WALKS_TOGETHER_BYTES`]): then rays that leave a packet walk
+    /// the BLASes' lower levels all together, so that their cache misses
+    /// overlap (`trace::packet`).
+    pub lane_walks_together: bool,
+}
+
+/// BLAS bytes (nodes and triangles, over all meshes) from which
+/// [`RenderScene::lane_walks_together`] is set. Below it the nodes and
+/// triangles a walk reads stay in the caches, and there are no misses to
+/// overlap.
+pub const LANE_WALKS_TOGETHER_BYTES: usize = 8 << 20;
+
+impl Blas {
+    /// The bytes a walk reads: nodes and triangles.
+    pub fn walked_bytes(&self) -> usize {
+        self.bvh.nodes.len() * size_of::<super::trace::node::Node8>()
+            + self.triangles.len() * size_of::<[Vec3A; 3]>()
+    }
 }
 
 /// One emitting primitive, in render space.

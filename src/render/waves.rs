@@ -197,13 +197,20 @@ impl<'a> Stages<'a> {
                 RayKind::Refraction => self.stats.refraction_rays += 1,
             }
         }
-        intersect_batch(self.scene, &wave.rays, 0..wave.len(), stacks, |_, h| {
-            hits.t.push(h.t);
-            hits.instance.push(h.instance);
-            hits.prim.push(h.prim);
-            hits.u.push(h.u);
-            hits.v.push(h.v);
-        });
+        intersect_batch(
+            self.scene,
+            &wave.rays,
+            0..wave.len(),
+            stacks,
+            #[inline(always)]
+            |_, h| {
+                hits.t.push(h.t);
+                hits.instance.push(h.instance);
+                hits.prim.push(h.prim);
+                hits.u.push(h.u);
+                hits.v.push(h.v);
+            },
+        );
     }
 
     /// Shades every hit of `wave`: local terms to the pixels, shadow
@@ -270,13 +277,20 @@ impl<'a> Stages<'a> {
             return;
         }
         let (out, stats) = (&mut *self.out, &mut *self.stats);
-        occluded_batch(self.scene, rays, 0..rays.len(), stacks, |j, blocked| {
-            if blocked {
-                stats.shadow_occluded += 1;
-            } else {
-                out[shadows.pixel[j] as usize] += shadows.contribution[j];
-            }
-        });
+        occluded_batch(
+            self.scene,
+            rays,
+            0..rays.len(),
+            stacks,
+            #[inline(always)]
+            |j, blocked| {
+                if blocked {
+                    stats.shadow_occluded += 1;
+                } else {
+                    out[shadows.pixel[j] as usize] += shadows.contribution[j];
+                }
+            },
+        );
     }
 
     /// The area-light shadow wave.

@@ -13,7 +13,8 @@ use crate::geom::offset::RayTransform;
 use crate::light::Light;
 use crate::material::Material;
 use crate::render::scene::{
-    AreaLights, Blas, CameraRays, Emitter, EmitterShape, Instance, InstanceShape, RenderScene,
+    AreaLights, Blas, CameraRays, Emitter, EmitterShape, Instance, InstanceShape,
+    LANE_WALKS_TOGETHER_BYTES, RenderScene,
 };
 use crate::scene::Scene;
 use crate::scene::components::{Camera, GlobalTransform, MaterialRef, MaterialSlots, Shape};
@@ -141,7 +142,9 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: &FramePlan, origin: DVec3
         })
         .collect();
 
+    let blas_bytes: usize = meshes.iter().map(|m| m.walked_bytes()).sum();
     RenderScene {
+        lane_walks_together: blas_bytes >= LANE_WALKS_TOGETHER_BYTES,
         origin,
         camera: camera_rays(&camera(world), s.width, s.height),
         bounded_count: accel.bounded.len() as u32,

@@ -18,12 +18,12 @@
 macro_rules! dispatched {
     (
         $(#[$doc:meta])*
-        pub fn $name:ident / $avx2:ident / $scalar:ident
+        $vis:vis fn $name:ident / $avx2:ident / $scalar:ident
             ($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $imp:path
     ) => {
         $(#[$doc])*
         #[inline]
-        pub fn $name($($arg: $ty),*) $(-> $ret)? {
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             if $crate::render::trace::simd_enabled() {
                 // SAFETY: the CPU has AVX2 and FMA (checked just above).
@@ -43,7 +43,7 @@ macro_rules! dispatched {
         }
 
         #[doc = concat!("[`", stringify!($name), "`](fn@", stringify!($name), ") in the baseline build, whatever the CPU.")]
-        pub fn $scalar($($arg: $ty),*) $(-> $ret)? {
+        $vis fn $scalar($($arg: $ty),*) $(-> $ret)? {
             $imp($($arg),*)
         }
     };

@@ -24,7 +24,11 @@
 //! one-ray node test over eight children at once (Benthin, Wald, Woop,
 //! Ernst and Mark 2012). So coherent rays (camera rays of neighbouring
 //! pixels, shadow rays toward one light) share the whole walk, and
-//! incoherent ones share only the top of the tree. Closest hits do not
+//! incoherent ones share only the top of the tree. Where the meshes are
+//! too large for the caches ([`RenderScene::lane_walks_together`]), the
+//! lanes of a packet that does not share an octant walk their subtrees once
+//! the packet is done, all together, one node of each in turn, so that
+//! their cache misses overlap (`walk_lanes`). Closest hits do not
 //! depend on traversal order (see the parent module), so how the lanes
 //! travel never changes a hit, only the time it takes.
 
@@ -134,12 +138,14 @@ struct Entry {
     t_near: F8,
 }
 
-/// One walk's stacks: the packet's, and that of a lane walked on alone
-/// (where the lane enters a node, the node).
+/// One walk's stacks: the packet's, that of a lane walked on alone (where
+/// the lane enters a node, the node), and one per lane for the subtrees
+/// handed over to walk once the packet is done.
 #[derive(Default)]
 struct Stack {
     packet: Vec<Entry>,
     lane: Vec<(f32, u32)>,
+    lanes: [Vec<(f32, u32)>; LANES],
 }
 
 /// Traversal stacks, reused packet after packet (one for the TLAS, one for
@@ -220,16 +226,29 @@ trait Leaf {
 
 /// Walks `bvh` with the packet's `active` lanes, handing each primitive
 /// slot the lanes reach to `leaf`.
+///
+/// A node that at most `LANE_WALK_MAX` lanes reach is walked by each of
+/// them alone: at once, or with `DEFER` once the packet is done, all such
+/// lanes together (`walk_lanes`).
 #[inline(always)]
-fn walk(bvh: &Bvh8, rays: &mut Packet, mut active: u8, stack: &mut Stack, leaf: &mut impl Leaf) {
+fn walk<const DEFER: bool>(
+    bvh: &Bvh8,
+    rays: &mut Packet,
+    mut active: u8,
+    stack: &mut Stack,
+    leaf: &mut impl Leaf,
+) {
     if bvh.nodes.is_empty() {
         return;
     }
     let Stack {
         packet: stack,
         lane: lane_stack,
+        lanes: lane_stacks,
     } = stack;
     stack.clear();
+    // With `DEFER`, the lanes with subtrees handed over.
+    let mut alone = 0u8;
     stack.push(Entry {
         node: 0,
         lanes: active,
@@ -241,6 +260,16 @@ fn walk(bvh: &Bvh8, rays: &mut Packet, mut active: u8, stack: &mut Stack, leaf: 
             continue;
         }
         if m.count_ones() <= LANE_WALK_MAX {
+            if DEFER {
+                for i in lanes(m) {
+                    if alone & (1 << i) == 0 {
+                        lane_stacks[i].clear();
+                    }
+                    lane_stacks[i].push((e.t_near[i], e.node));
+                }
+                alone |= m;
+                continue;
+            }
             for i in lanes(m) {
                 if active & (1 << i) != 0 {
                     active &= !walk_lane(bvh, rays, i, e.node, lane_stack, leaf);
@@ -308,6 +337,9 @@ fn walk(bvh: &Bvh8, rays: &mut Packet, mut active: u8, stack: &mut Stack, leaf: 
             });
         }
     }
+    if DEFER && alone & active != 0 {
+        walk_lanes(bvh, rays, alone & active, lane_stacks, leaf);
+    }
 }
 
 /// Walks the subtree at `root` with lane `i` alone, as [`walk`] walks it
@@ -357,6 +389,66 @@ fn walk_lane(
     0
 }
 
+/// Walks each lane of `pending` on alone through the subtrees on its stack
+/// in `stacks`, as [`walk_lane`] walks one, one node of each lane in turn.
+/// A lane's walk is a chain of dependent loads (a node's children are
+/// known only once it has arrived), and taking the lanes in turn gives the
+/// nodes one lane prefetches the other lanes' steps to arrive in, so that
+/// several cache misses overlap instead of one. Each lane still visits its
+/// own nodes in its own order, and its hits do not depend on how its steps
+/// interleave with the others'.
+#[inline(always)]
+fn walk_lanes(
+    bvh: &Bvh8,
+    rays: &mut Packet,
+    mut pending: u8,
+    stacks: &mut [Vec<(f32, u32)>; LANES],
+    leaf: &mut impl Leaf,
+) {
+    let mut boxes: [BoxRay; LANES] =
+        std::array::from_fn(|i| BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]));
+    while pending != 0 {
+        for i in lanes(pending) {
+            let bit = 1u8 << i;
+            let stack = &mut stacks[i];
+            let Some((t, n)) = stack.pop() else {
+                pending &= !bit;
+                continue;
+            };
+            if t > rays.cull[i] {
+                continue;
+            }
+            let node = &bvh.nodes[n as usize];
+            let ray = &mut boxes[i];
+            ray.t_max = rays.cull[i];
+            let (hit, t_near) = node.children_entered(ray);
+            let mut inner = [(0.0f32, 0u32); 8];
+            let mut k = 0;
+            'children: for c in lanes(hit) {
+                if node.is_leaf(c) {
+                    let (first, count) = node.child_primitives(c);
+                    for p in first..first + count {
+                        if leaf.visit(p, bit, rays) != 0 {
+                            pending &= !bit;
+                            k = 0;
+                            break 'children;
+                        }
+                    }
+                } else {
+                    let child = node.child_node_index(c);
+                    prefetch(&bvh.nodes[child as usize]);
+                    inner[k] = (t_near[c], child);
+                    k += 1;
+                }
+            }
+            // Push far to near, so the nearest child is walked first.
+            let inner = &mut inner[..k];
+            inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+            stack.extend_from_slice(inner);
+        }
+    }
+}
+
 /// Each lane's closest accepted triangle within a BLAS, ranked as
 /// `super::blas_closest_by` ranks one ray's (so each lane gets that
 /// function's answer).
@@ -375,7 +467,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
     /// Searches `blas` for the `active` lanes of local rays `rays`, lane `i`
     /// within `bound[i]`.
     #[inline(always)]
-    fn search(
+    fn search<const DEFER: bool>(
         blas: &'a Blas,
         rays: &mut Packet,
         active: u8,
@@ -393,7 +485,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
             found: 0,
         };
         rays.cull = bound.map(cull);
-        walk(&blas.bvh, rays, active, stack, &mut s);
+        walk::<DEFER>(&blas.bvh, rays, active, stack, &mut s);
         s
     }
 }
@@ -437,7 +529,7 @@ struct AnyTriangle<'a, A> {
 impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
     /// Searches `blas` for the `active` lanes of local rays `rays`.
     #[inline(always)]
-    fn search(
+    fn search<const DEFER: bool>(
         blas: &'a Blas,
         rays: &mut Packet,
         active: u8,
@@ -452,7 +544,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
             blocked: 0,
         };
         rays.cull = t_max;
-        walk(&blas.bvh, rays, active, stack, &mut s);
+        walk::<DEFER>(&blas.bvh, rays, active, stack, &mut s);
         s.blocked
     }
 }
@@ -515,7 +607,7 @@ fn local_rays(inst: &Instance, world: &Packet, lanes_in: u8) -> (Rays8, F8) {
 
 /// The instance layer of a closest-hit packet: each lane's best hit so
 /// far, ranked as `super::Best` ranks one ray's.
-struct ClosestInstances<'a> {
+struct ClosestInstances<'a, const DEFER: bool> {
     scene: &'a RenderScene,
     stack: &'a mut Stack,
     /// The lane's limit until it hits something.
@@ -524,7 +616,7 @@ struct ClosestInstances<'a> {
     hits: [Hit; LANES],
 }
 
-impl ClosestInstances<'_> {
+impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
     /// Takes instance `inst`'s hit `h` for lane `i` if it ranks better, and
     /// narrows the lane's culling to it.
     #[inline(always)]
@@ -548,7 +640,7 @@ impl ClosestInstances<'_> {
     }
 }
 
-impl Leaf for ClosestInstances<'_> {
+impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
     #[inline(always)]
     fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
         let scene = self.scene;
@@ -587,12 +679,13 @@ impl Leaf for ClosestInstances<'_> {
         local.orient(hit);
         let stack = &mut *self.stack;
         let (t, prim, b1, b2, found) = if inst.filtered {
-            let f = ClosestTriangles::search(blas, &mut local, hit, &bound, stack, |h| {
+            let f = ClosestTriangles::search::<DEFER>(blas, &mut local, hit, &bound, stack, |h| {
                 counts(scene, inst, blas, h, false)
             });
             (f.t, f.prim, f.b1, f.b2, f.found)
         } else {
-            let f = ClosestTriangles::search(blas, &mut local, hit, &bound, stack, |_| true);
+            let f =
+                ClosestTriangles::search::<DEFER>(blas, &mut local, hit, &bound, stack, |_| true);
             (f.t, f.prim, f.b1, f.b2, f.found)
         };
         for i in lanes(found) {
@@ -604,15 +697,13 @@ impl Leaf for ClosestInstances<'_> {
 
 /// The closest hits of rays `first..first + n` (`n <= 8`) as one packet.
 #[inline(always)]
-fn intersect_packet(
+fn intersect_packet<const DEFER: bool>(
     scene: &RenderScene,
-    rays: &RayBatch,
-    first: usize,
-    n: usize,
+    world: &mut Packet,
+    active: u8,
     stacks: &mut PacketStacks,
 ) -> [Hit; LANES] {
-    let (mut world, active) = load(rays, first, n);
-    let mut best = ClosestInstances {
+    let mut best = ClosestInstances::<DEFER> {
         scene,
         stack: &mut stacks.blas,
         t: world.cull,
@@ -623,25 +714,25 @@ fn intersect_packet(
         for i in lanes(active) {
             let (o, d) = (world.origin(i), world.dir(i));
             let h = intersect_instance(scene, &scene.instances[inst as usize], o, d, best.t[i]);
-            best.offer(i, inst, h, &mut world);
+            best.offer(i, inst, h, world);
         }
     }
     for i in lanes(active) {
         world.cull[i] = cull(best.t[i]);
     }
-    walk(&scene.tlas, &mut world, active, &mut stacks.tlas, &mut best);
+    walk::<false>(&scene.tlas, world, active, &mut stacks.tlas, &mut best);
     best.hits
 }
 
 /// The instance layer of an any-hit packet.
-struct AnyInstance<'a> {
+struct AnyInstance<'a, const DEFER: bool> {
     scene: &'a RenderScene,
     stack: &'a mut Stack,
     t_max: F8,
     blocked: u8,
 }
 
-impl Leaf for AnyInstance<'_> {
+impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
     #[inline(always)]
     fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
         let scene = self.scene;
@@ -684,11 +775,11 @@ impl Leaf for AnyInstance<'_> {
         local.orient(hit);
         let stack = &mut *self.stack;
         let done = if inst.filtered {
-            AnyTriangle::search(blas, &mut local, hit, tl, stack, |h| {
+            AnyTriangle::search::<DEFER>(blas, &mut local, hit, tl, stack, |h| {
                 counts(scene, inst, blas, h, true)
             })
         } else {
-            AnyTriangle::search(blas, &mut local, hit, tl, stack, |_| true)
+            AnyTriangle::search::<DEFER>(blas, &mut local, hit, tl, stack, |_| true)
         };
         self.blocked |= done;
         done
@@ -698,15 +789,14 @@ impl Leaf for AnyInstance<'_> {
 /// Which of rays `first..first + n` (`n <= 8`) are occluded, as a mask, as
 /// one packet.
 #[inline(always)]
-fn occluded_packet(
+fn occluded_packet<const DEFER: bool>(
     scene: &RenderScene,
-    rays: &RayBatch,
-    first: usize,
+    world: &mut Packet,
+    valid: u8,
     n: usize,
     stacks: &mut PacketStacks,
 ) -> u8 {
-    let (mut world, valid) = load(rays, first, n);
-    let mut any = AnyInstance {
+    let mut any = AnyInstance::<DEFER> {
         scene,
         stack: &mut stacks.blas,
         t_max: world.cull,
@@ -721,8 +811,32 @@ fn occluded_packet(
         }
     }
     let active = valid & !any.blocked;
-    walk(&scene.tlas, &mut world, active, &mut stacks.tlas, &mut any);
+    walk::<false>(&scene.tlas, world, active, &mut stacks.tlas, &mut any);
     any.blocked
+}
+
+dispatched! {
+    /// [`intersect_packet`] with the lanes' walks on their own taken all
+    /// together: a function of its own, so that the coherent packets' code,
+    /// inlined into the batch loop, stays as it is.
+    fn intersect_packet_together / intersect_packet_together_avx2 / intersect_packet_together_scalar(
+        scene: &RenderScene,
+        world: &mut Packet,
+        active: u8,
+        stacks: &mut PacketStacks,
+    ) -> [Hit; LANES] => intersect_packet::<true>
+}
+
+dispatched! {
+    /// [`occluded_packet`] with the lanes' walks on their own taken all
+    /// together, as [`intersect_packet_together`].
+    fn occluded_packet_together / occluded_packet_together_avx2 / occluded_packet_together_scalar(
+        scene: &RenderScene,
+        world: &mut Packet,
+        valid: u8,
+        n: usize,
+        stacks: &mut PacketStacks,
+    ) -> u8 => occluded_packet::<true>
 }
 
 /// `rays[range]` in groups of eight consecutive rays (fewer at the end):
@@ -758,7 +872,14 @@ fn intersect_batch_impl(
     mut out: impl FnMut(usize, Hit),
 ) {
     for (first, n) in groups(range) {
-        let hits = intersect_packet(scene, rays, first, n, stacks);
+        let (mut world, active) = load(rays, first, n);
+        // Rays that part ways walk the BLASes' lower levels lane by lane,
+        // all lanes together (`walk_lanes`).
+        let hits = if world.uniform || !scene.lane_walks_together {
+            intersect_packet::<false>(scene, &mut world, active, stacks)
+        } else {
+            intersect_packet_together(scene, &mut world, active, stacks)
+        };
         for (i, h) in hits[..n].iter().enumerate() {
             out(first + i, *h);
         }
@@ -787,7 +908,12 @@ fn occluded_batch_impl(
     mut out: impl FnMut(usize, bool),
 ) {
     for (first, n) in groups(range) {
-        let blocked = occluded_packet(scene, rays, first, n, stacks);
+        let (mut world, valid) = load(rays, first, n);
+        let blocked = if world.uniform || !scene.lane_walks_together {
+            occluded_packet::<false>(scene, &mut world, valid, n, stacks)
+        } else {
+            occluded_packet_together(scene, &mut world, valid, n, stacks)
+        };
         for i in 0..n {
             out(first + i, blocked & (1 << i) != 0);
         }
