@@ -342,6 +342,62 @@ fn walk<const DEFER: bool>(
     }
 }
 
+/// What one step of a lane's walk on its own did.
+#[derive(Clone, Copy, PartialEq)]
+enum Step {
+    /// Walked (or culled) the node on top of its stack; the lane goes on.
+    Walked,
+    /// The lane's stack is empty: its walk is over.
+    Done,
+    /// `leaf` finished the lane.
+    Finished,
+}
+
+/// One step of lane `i`'s walk on its own, with box ray `ray`: the node on
+/// top of its `stack`, tested with the one-ray node test over its eight
+/// children; its leaves visited, its inner children pushed far to near
+/// (so the nearest is walked first) and their nodes prefetched.
+#[inline(always)]
+fn lane_step(
+    bvh: &Bvh8,
+    rays: &mut Packet,
+    i: usize,
+    ray: &mut BoxRay,
+    stack: &mut Vec<(f32, u32)>,
+    leaf: &mut impl Leaf,
+) -> Step {
+    let Some((t, n)) = stack.pop() else {
+        return Step::Done;
+    };
+    if t > rays.cull[i] {
+        return Step::Walked;
+    }
+    let node = &bvh.nodes[n as usize];
+    ray.t_max = rays.cull[i];
+    let (hit, t_near) = node.children_entered(ray);
+    let mut inner = [(0.0f32, 0u32); 8];
+    let mut k = 0;
+    for c in lanes(hit) {
+        if node.is_leaf(c) {
+            let (first, count) = node.child_primitives(c);
+            for p in first..first + count {
+                if leaf.visit(p, 1 << i, rays) != 0 {
+                    return Step::Finished;
+                }
+            }
+        } else {
+            let child = node.child_node_index(c);
+            prefetch(&bvh.nodes[child as usize]);
+            inner[k] = (t_near[c], child);
+            k += 1;
+        }
+    }
+    let inner = &mut inner[..k];
+    inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+    stack.extend_from_slice(inner);
+    Step::Walked
+}
+
 /// Walks the subtree at `root` with lane `i` alone, as [`walk`] walks it
 /// with a packet; returns the lane's bit if `leaf` finished it.
 #[inline(always)]
@@ -353,40 +409,16 @@ fn walk_lane(
     stack: &mut Vec<(f32, u32)>,
     leaf: &mut impl Leaf,
 ) -> u8 {
-    let bit = 1u8 << i;
     let mut ray = BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]);
     stack.clear();
     stack.push((f32::NEG_INFINITY, root));
-    while let Some((t, n)) = stack.pop() {
-        if t > rays.cull[i] {
-            continue;
+    loop {
+        match lane_step(bvh, rays, i, &mut ray, stack, leaf) {
+            Step::Walked => {}
+            Step::Done => return 0,
+            Step::Finished => return 1 << i,
         }
-        let node = &bvh.nodes[n as usize];
-        ray.t_max = rays.cull[i];
-        let (hit, t_near) = node.children_entered(&ray);
-        let mut inner = [(0.0f32, 0u32); 8];
-        let mut k = 0;
-        for c in lanes(hit) {
-            if node.is_leaf(c) {
-                let (first, count) = node.child_primitives(c);
-                for p in first..first + count {
-                    if leaf.visit(p, bit, rays) != 0 {
-                        return bit;
-                    }
-                }
-            } else {
-                let child = node.child_node_index(c);
-                prefetch(&bvh.nodes[child as usize]);
-                inner[k] = (t_near[c], child);
-                k += 1;
-            }
-        }
-        // Push far to near, so the nearest child is walked first.
-        let inner = &mut inner[..k];
-        inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-        stack.extend_from_slice(inner);
     }
-    0
 }
 
 /// Walks each lane of `pending` on alone through the subtrees on its stack
@@ -409,42 +441,9 @@ fn walk_lanes(
         std::array::from_fn(|i| BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]));
     while pending != 0 {
         for i in lanes(pending) {
-            let bit = 1u8 << i;
-            let stack = &mut stacks[i];
-            let Some((t, n)) = stack.pop() else {
-                pending &= !bit;
-                continue;
-            };
-            if t > rays.cull[i] {
-                continue;
+            if lane_step(bvh, rays, i, &mut boxes[i], &mut stacks[i], leaf) != Step::Walked {
+                pending &= !(1 << i);
             }
-            let node = &bvh.nodes[n as usize];
-            let ray = &mut boxes[i];
-            ray.t_max = rays.cull[i];
-            let (hit, t_near) = node.children_entered(ray);
-            let mut inner = [(0.0f32, 0u32); 8];
-            let mut k = 0;
-            'children: for c in lanes(hit) {
-                if node.is_leaf(c) {
-                    let (first, count) = node.child_primitives(c);
-                    for p in first..first + count {
-                        if leaf.visit(p, bit, rays) != 0 {
-                            pending &= !bit;
-                            k = 0;
-                            break 'children;
-                        }
-                    }
-                } else {
-                    let child = node.child_node_index(c);
-                    prefetch(&bvh.nodes[child as usize]);
-                    inner[k] = (t_near[c], child);
-                    k += 1;
-                }
-            }
-            // Push far to near, so the nearest child is walked first.
-            let inner = &mut inner[..k];
-            inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-            stack.extend_from_slice(inner);
         }
     }
 }
