@@ -89,7 +89,10 @@ fn intersect(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
 /// lanes part ways at once: checked lane by lane against the baseline
 /// single-ray kernels, closest and any hit, in `rs` and in `together` (the
 /// same scene with `lane_walks_together` set, whose packets of mixed
-/// octants hand their lanes' walks over to `walk_lanes`).
+/// octants hand their lanes' walks over to `walk_lanes`). Those packets run
+/// through a kernel of their own, dispatched like the others, so both
+/// batch builds reach the build the CPU allows; `WAVETRACE_SIMD=scalar`
+/// runs the baseline one.
 fn scattered(rs: &RenderScene, together: &RenderScene, o: Vec3A, d: Vec3A) {
     let mut rays = RayBatch::with_capacity(LANES);
     for k in 0..LANES {
