@@ -5,11 +5,11 @@ use std::hash::BuildHasherDefault;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use super::collapse::{build_bvh8, build_bvh8_from_tris};
 use glam::{DAffine3, DVec3, Vec3A};
 use hecs::{Entity, World};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::builder::{build_cwbvh, build_cwbvh_from_tris};
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
@@ -69,8 +69,8 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     // quadratic; they are told apart as for instances, from the boxes. A
     // mesh without them is built from its triangles as always.
     let bvh = match duplicates_separated(&tris) {
-        Some(boxes) if !params.pre_split => build_cwbvh(&boxes, params, &mut Duration::default()),
-        _ => build_cwbvh_from_tris(&tris, params, &mut Duration::default()),
+        Some(boxes) if !params.pre_split => build_bvh8(&boxes, params),
+        _ => build_bvh8_from_tris(&tris, params),
     };
     let triangles = bvh
         .primitive_indices
@@ -326,7 +326,7 @@ pub fn sync_accel(world: &mut World, origin: DVec3, params: BvhBuildParams) -> A
     let tlas = if boxes.is_empty() {
         Bvh8::default()
     } else {
-        Bvh8::new(build_cwbvh(&boxes, params, &mut Duration::default()))
+        Bvh8::new(build_bvh8(&boxes, params))
     };
     stats.tlas_instances = bounded.len() as u32;
     stats.tlas_time = start.elapsed();

@@ -15,6 +15,7 @@
 
 pub mod accel;
 pub mod animate;
+pub mod collapse;
 pub mod extract;
 pub mod place;
 pub mod plan;

@@ -19,6 +19,7 @@ use obvhs::cwbvh::{CwBvh, Traversal};
 
 use super::BoxRay;
 use crate::geom::float::gamma;
+use crate::geom::prefetch;
 
 /// Eight floats, one per child (or, in a packet, one per lane).
 pub type F8 = [f32; 8];
@@ -308,23 +309,6 @@ fn slab(t_near: &mut F8, t_far: &mut F8, near: &F8, far: &F8, o: f32, inv: f32) 
     for c in 0..8 {
         t_near[c] = max((near[c] - o) * inv, t_near[c]);
         t_far[c] = min((far[c] - o) * inv, t_far[c]);
-    }
-}
-
-/// Asks the memory system for the cache lines of node `n`.
-#[inline(always)]
-pub fn prefetch(n: &Node8) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let p = (n as *const Node8).cast::<i8>();
-        // SAFETY: a prefetch reads and writes nothing, and every address
-        // lies inside `n`.
-        unsafe {
-            for offset in [0, 64, 128, size_of::<Node8>() - 1] {
-                _mm_prefetch::<_MM_HINT_T0>(p.add(offset));
-            }
-        }
     }
 }
 

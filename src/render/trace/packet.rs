@@ -36,12 +36,13 @@ use std::ops::Range;
 
 use glam::Vec3A;
 
-use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, le_mask, max, min, prefetch};
+use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, le_mask, max, min};
 use super::{
     BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_instance, local_bound,
     occludes_instance, valid_ray,
 };
 use crate::geom::intersect::{self, Rays8};
+use crate::geom::prefetch;
 use crate::render::rays::RayBatch;
 use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
 

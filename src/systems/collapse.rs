@@ -1,0 +1,520 @@
+//! The BVH build's last step, for [`super::accel`]: a binary BVH (obvhs'
+//! PLOC builder, then its reinsertion optimiser) collapsed to the
+//! compressed eight-wide BVH that [`crate::render::scene::Bvh8`] decodes,
+//! on the rayon workers.
+//!
+//! It makes exactly the tree obvhs' `bvh2_to_cwbvh` makes: the cost model
+//! and dynamic programme of Ylitie, Karras and Laine 2017 ("Efficient
+//! incoherent ray traversal on GPUs through compressed wide BVHs"), the
+//! same decisions, child order, quantisation, node order and primitive
+//! order, bit for bit (a test holds it to that). obvhs runs it on one
+//! thread, and it took 45% of the 940k-triangle build. Here the cost pass
+//! runs on both halves of the top of the tree at once, and the layout
+//! pass, knowing each subtree's node and primitive counts beforehand,
+//! writes disjoint slices of the output side by side.
+
+use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
+
+use glam::Vec3A;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::node::CwBvhNode;
+use obvhs::ploc::PlocBuilder;
+use obvhs::splits::split_aabbs_preset;
+use obvhs::triangle::Triangle;
+use obvhs::{Boundable, BvhBuildParams};
+use rayon::prelude::*;
+
+use crate::geom::prefetch;
+
+/// Builds the eight-wide BVH of `primitives` as obvhs'
+/// `build_cwbvh` does (PLOC, reinsertion, collapse), with the collapse
+/// in parallel.
+pub fn build_bvh8<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> CwBvh {
+    let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
+        params.ploc_search_distance,
+        primitives,
+        (0..primitives.len() as u32).collect(),
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    collapse(&bvh2, params.max_prims_per_leaf)
+}
+
+/// Builds the eight-wide BVH of `triangles` as obvhs'
+/// `build_cwbvh_from_tris` does, spatial pre-splits included where
+/// `params` asks for them, with the collapse in parallel.
+pub fn build_bvh8_from_tris(triangles: &[Triangle], params: BvhBuildParams) -> CwBvh {
+    if !params.pre_split {
+        return build_bvh8(triangles, params);
+    }
+    let mut largest_half_area = 0.0f32;
+    let mut avg_area = 0.0;
+    let mut aabbs: Vec<_> = triangles
+        .iter()
+        .map(|tri| {
+            let aabb = tri.aabb();
+            let half_area = aabb.half_area();
+            largest_half_area = half_area.max(largest_half_area);
+            avg_area += half_area;
+            aabb
+        })
+        .collect();
+    let mut indices: Vec<u32> = (0..triangles.len() as u32).collect();
+    avg_area /= triangles.len() as f32;
+    split_aabbs_preset(
+        &mut aabbs,
+        &mut indices,
+        triangles,
+        avg_area,
+        largest_half_area,
+    );
+    let mut bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
+        params.ploc_search_distance,
+        &aabbs,
+        indices,
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    bvh2.uses_spatial_splits = true;
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    collapse(&bvh2, params.max_prims_per_leaf)
+}
+
+/// The cost of testing a primitive, against 1 for a node (obvhs' value).
+const PRIM_COST: f32 = 0.3;
+/// 1 / 255: the eight-bit child planes' scale.
+const DENOM: f32 = 1.0 / 255.0;
+/// Levels of the binary tree below which the cost pass stops forking.
+const COST_FORK_DEPTH: u32 = 12;
+/// Levels of the wide tree below which the layout pass stops forking.
+const LAYOUT_FORK_DEPTH: u32 = 4;
+/// An empty child slot.
+const EMPTY: u32 = u32::MAX;
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Leaf = 0,
+    Internal = 1,
+    Distribute = 2,
+}
+
+/// How binary node `n` spends `i + 1` of its parent's slots (entry `i` of
+/// the cost table, the cost itself aside): as a leaf, as a wide node, or
+/// by handing `left + 1` slots to its first child and `right + 1` to its
+/// second.
+#[derive(Clone, Copy)]
+struct Decision {
+    kind: Kind,
+    left: u8,
+    right: u8,
+}
+
+impl Decision {
+    /// One byte: the kind in bits 6-7, the two slot counts (0..=6) in bits
+    /// 3-5 and 0-2.
+    fn pack(self) -> u8 {
+        (self.kind as u8) << 6 | self.left << 3 | self.right
+    }
+
+    fn unpack(bits: u8) -> Self {
+        Self {
+            kind: match bits >> 6 {
+                0 => Kind::Leaf,
+                1 => Kind::Internal,
+                _ => Kind::Distribute,
+            },
+            left: bits >> 3 & 7,
+            right: bits & 7,
+        }
+    }
+}
+
+/// What the cost pass hands a node's parent: the cost table proper, and
+/// the counts the layout needs.
+struct Costs {
+    /// The best cost with `i + 1` slots.
+    cost: [f32; 7],
+    /// The wide nodes below the node's children when it spends `i + 1`
+    /// slots (a wide node's own is `below[0]`).
+    below: [u32; 7],
+    /// Primitives under the node.
+    prims: u32,
+}
+
+/// The collapse's tables, one entry per binary node: the seven decisions
+/// (7 bytes of a `u64`), and the primitives and wide nodes under it. Each
+/// is written by the one task that owns its node's subtree and read only
+/// after that task has joined, so relaxed atomics suffice; they make the
+/// shared tables safe Rust at the cost of plain loads and stores. The
+/// costs themselves go from child to parent by value.
+struct Collapse<'a> {
+    bvh2: &'a Bvh2,
+    max_prims_per_leaf: u32,
+    decisions: Vec<AtomicU64>,
+    /// Primitives (low half) and wide nodes below the node as a wide node
+    /// (high half).
+    counts: Vec<AtomicU64>,
+}
+
+/// Collapses `bvh2` (one primitive per leaf) to the compressed wide BVH,
+/// at most `max_prims_per_leaf` (clamped to 1..=3) primitives to a leaf:
+/// the tree obvhs' `bvh2_to_cwbvh(bvh2, max_prims_per_leaf, true, false)`
+/// makes.
+pub fn collapse(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
+    let n = bvh2.nodes.len();
+    if n == 0 {
+        return CwBvh::default();
+    }
+    let table =
+        || -> Vec<AtomicU64> { (0..n).into_par_iter().map(|_| AtomicU64::new(0)).collect() };
+    let c = Collapse {
+        bvh2,
+        max_prims_per_leaf: max_prims_per_leaf.clamp(1, 3),
+        decisions: table(),
+        counts: table(),
+    };
+    let root = c.cost(0, 0);
+    let mut nodes = vec![CwBvhNode::default(); 1 + root.below[0] as usize];
+    let mut primitive_indices = vec![0u32; root.prims as usize];
+    let (first, rest) = nodes.split_first_mut().expect("one node at least");
+    *first = c.layout(0, rest, 1, &mut primitive_indices, 0, 0);
+    CwBvh {
+        nodes,
+        primitive_indices,
+        total_aabb: *bvh2.nodes[0].aabb(),
+        exact_node_aabbs: None,
+        uses_spatial_splits: bvh2.uses_spatial_splits,
+    }
+}
+
+impl Collapse<'_> {
+    fn decision(&self, node: usize, i: usize) -> Decision {
+        Decision::unpack((self.decisions[node].load(Relaxed) >> (8 * i)) as u8)
+    }
+
+    fn prims(&self, node: usize) -> usize {
+        self.counts[node].load(Relaxed) as u32 as usize
+    }
+
+    fn below(&self, node: usize) -> usize {
+        (self.counts[node].load(Relaxed) >> 32) as usize
+    }
+
+    /// Fills the tables for the subtree at `node`, children first, and
+    /// returns its costs and counts.
+    fn cost(&self, node: usize, depth: u32) -> Costs {
+        let b = &self.bvh2.nodes[node];
+        let half_area = b.aabb().half_area();
+        if b.prim_count != 0 {
+            assert_eq!(
+                b.prim_count, 1,
+                "the collapse expects one primitive per binary leaf"
+            );
+            let leaf = Decision {
+                kind: Kind::Leaf,
+                left: 0,
+                right: 0,
+            };
+            self.decisions[node].store(u64::from_ne_bytes([leaf.pack(); 8]), Relaxed);
+            self.counts[node].store(1, Relaxed);
+            return Costs {
+                cost: [half_area * b.prim_count as f32 * PRIM_COST; 7],
+                below: [0; 7],
+                prims: 1,
+            };
+        }
+        let (l, r) = (b.first_index as usize, b.first_index as usize + 1);
+        // The grandchildren, which the walk of the first child's subtree
+        // leaves time to fetch before the second's: a fifth of the pass.
+        for c in [l, r] {
+            let child = &self.bvh2.nodes[c];
+            if !child.is_leaf() {
+                let g = child.first_index as usize;
+                prefetch(&self.bvh2.nodes[g]);
+                prefetch(&self.bvh2.nodes[g + 1]);
+            }
+        }
+        let (cl, cr) = if depth < COST_FORK_DEPTH {
+            rayon::join(|| self.cost(l, depth + 1), || self.cost(r, depth + 1))
+        } else {
+            (self.cost(l, depth + 1), self.cost(r, depth + 1))
+        };
+        let prims = cl.prims + cr.prims;
+        let mut cost = [0.0; 7];
+        let mut decisions = [Decision {
+            kind: Kind::Leaf,
+            left: 0,
+            right: 0,
+        }; 7];
+
+        // One slot: a leaf, or a wide node whose (up to eight) children
+        // the two halves share. (Should every split cost infinity, which
+        // the scene limits rule out, the first is taken, where obvhs'
+        // would index past its table.)
+        let cost_leaf = if prims <= self.max_prims_per_leaf {
+            prims as f32 * half_area * PRIM_COST
+        } else {
+            f32::INFINITY
+        };
+        let (mut cost_distribute, mut left, mut right) = (f32::INFINITY, 0, 6);
+        for k in 0..7 {
+            let c = cl.cost[k] + cr.cost[6 - k];
+            if c < cost_distribute {
+                (cost_distribute, left, right) = (c, k as u8, 6 - k as u8);
+            }
+        }
+        let cost_internal = cost_distribute + half_area;
+        let kind = if cost_leaf < cost_internal {
+            cost[0] = cost_leaf;
+            Kind::Leaf
+        } else {
+            cost[0] = cost_internal;
+            Kind::Internal
+        };
+        decisions[0] = Decision { kind, left, right };
+
+        // i + 1 slots: the best of i slots, or the two halves side by side.
+        for i in 1..7 {
+            let mut best = None;
+            cost[i] = cost[i - 1];
+            for k in 0..i {
+                let c = cl.cost[k] + cr.cost[i - k - 1];
+                if c < cost[i] {
+                    cost[i] = c;
+                    best = Some((k as u8, (i - k - 1) as u8));
+                }
+            }
+            decisions[i] = match best {
+                Some((left, right)) => Decision {
+                    kind: Kind::Distribute,
+                    left,
+                    right,
+                },
+                None => decisions[i - 1],
+            };
+        }
+
+        // The wide nodes below each choice's children: a child that hands
+        // its slots on counts what its own children hold; one that stays
+        // counts itself and its subtree if it is a wide node.
+        let held = |c: &Costs, child: usize, slots: u8| -> u32 {
+            if self.decision(child, slots as usize).kind == Kind::Distribute {
+                c.below[slots as usize]
+            } else if self.decision(child, 0).kind == Kind::Internal {
+                1 + c.below[0]
+            } else {
+                0
+            }
+        };
+        let below = decisions.map(|d| held(&cl, l, d.left) + held(&cr, r, d.right));
+        self.decisions[node].store(
+            u64::from_ne_bytes(std::array::from_fn(|i| {
+                decisions.get(i).map_or(0, |d| d.pack())
+            })),
+            Relaxed,
+        );
+        self.counts[node].store(prims as u64 | (below[0] as u64) << 32, Relaxed);
+        Costs { cost, below, prims }
+    }
+
+    /// The children, at most eight, of the wide node made of binary node
+    /// `node` when it spends `i + 1` slots, in obvhs' order.
+    fn children(&self, node: usize, i: usize, out: &mut [u32; 8], count: &mut usize) {
+        let b = &self.bvh2.nodes[node];
+        if b.is_leaf() {
+            out[*count] = node as u32;
+            *count += 1;
+            return;
+        }
+        let d = self.decision(node, i);
+        for (child, slots) in [(b.first_index, d.left), (b.first_index + 1, d.right)] {
+            if self.decision(child as usize, slots as usize).kind == Kind::Distribute {
+                self.children(child as usize, slots as usize, out, count);
+            } else {
+                out[*count] = child;
+                *count += 1;
+            }
+        }
+    }
+
+    /// The children of wide node `node`, each in the slot its centroid's
+    /// direction from the node's centre gives it: obvhs' `order_children`,
+    /// a greedy assignment that takes the cheapest free (child, slot) pair
+    /// on the dot products first, ties to the lower child, then the lower
+    /// slot. Each pair's key sorts as that order does (the cost's bits
+    /// made monotonic, `-0.0` as `+0.0` since the two compare equal, then
+    /// the child and the slot), so a step is a minimum over the children's
+    /// cheapest free slots, each kept up to date as slots fill.
+    fn ordered_children(&self, node: usize) -> [u32; 8] {
+        let mut children = [EMPTY; 8];
+        let mut count = 0;
+        self.children(node, 0, &mut children, &mut count);
+        let p = self.bvh2.nodes[node].aabb().center();
+        let mut key = [[u64::MAX; 8]; 8];
+        for c in 0..count {
+            let v = self.bvh2.nodes[children[c] as usize].aabb().center() - p;
+            for (s, k) in key[c].iter_mut().enumerate() {
+                let d = Vec3A::new(
+                    if s & 0b100 != 0 { -1.0 } else { 1.0 },
+                    if s & 0b010 != 0 { -1.0 } else { 1.0 },
+                    if s & 0b001 != 0 { -1.0 } else { 1.0 },
+                );
+                let bits = (d.dot(v) + 0.0).to_bits();
+                let monotonic = if bits >> 31 != 0 {
+                    !bits
+                } else {
+                    bits | 1 << 31
+                };
+                *k = (monotonic as u64) << 32 | (c << 3 | s) as u64;
+            }
+        }
+        let cheapest = |row: &[u64; 8], filled: u8| {
+            (0..8)
+                .filter(|s| filled & 1 << s == 0)
+                .map(|s| row[s])
+                .min()
+                .unwrap_or(u64::MAX)
+        };
+        let mut best = key.map(|row| cheapest(&row, 0));
+        let mut filled = 0u8;
+        let mut ordered = [EMPTY; 8];
+        for _ in 0..count {
+            let k = best.into_iter().min().expect("eight rows");
+            let (c, s) = ((k >> 3 & 7) as usize, (k & 7) as usize);
+            ordered[s] = children[c];
+            filled |= 1 << s;
+            best[c] = u64::MAX;
+            for (row, b) in key.iter().zip(&mut best) {
+                if *b != u64::MAX && (*b & 7) as usize == s {
+                    *b = cheapest(row, filled);
+                }
+            }
+        }
+        ordered
+    }
+
+    fn is_internal(&self, child: u32) -> bool {
+        match self.decision(child as usize, 0).kind {
+            Kind::Internal => true,
+            Kind::Leaf => false,
+            Kind::Distribute => unreachable!("a wide node's child is a leaf or a node"),
+        }
+    }
+
+    /// Appends the primitives of the binary subtree at `node` to `out` from
+    /// `*at`, left to right.
+    fn leaf_primitives(&self, node: usize, out: &mut [u32], at: &mut usize) {
+        let b = &self.bvh2.nodes[node];
+        if b.is_leaf() {
+            out[*at] = self.bvh2.primitive_indices[b.first_index as usize];
+            *at += 1;
+        } else {
+            self.leaf_primitives(b.first_index as usize, out, at);
+            self.leaf_primitives(b.first_index as usize + 1, out, at);
+        }
+    }
+
+    /// Lays out wide node `node` and its subtree: its children's nodes go
+    /// to the front of `below` (index `below_base` on), their subtrees
+    /// after them in slot order; its leaves' primitives to the front of
+    /// `prims` (index `prim_base` on), its children's after them. Returns
+    /// the node.
+    fn layout(
+        &self,
+        node: usize,
+        below: &mut [CwBvhNode],
+        below_base: u32,
+        prims: &mut [u32],
+        prim_base: u32,
+        depth: u32,
+    ) -> CwBvhNode {
+        let aabb = self.bvh2.nodes[node].aabb();
+        let e = ((aabb.max - aabb.min).max(Vec3A::splat(1e-20)) * DENOM)
+            .log2()
+            .ceil()
+            .exp2();
+        let rcp_e = 1.0 / e;
+        let mut out = CwBvhNode {
+            p: aabb.min.into(),
+            e: [e.x, e.y, e.z].map(|c| (c.to_bits() >> 23) as u8),
+            imask: 0,
+            child_base_idx: below_base,
+            primitive_base_idx: prim_base,
+            ..CwBvhNode::default()
+        };
+        let children = self.ordered_children(node);
+        let mut inner = [EMPTY; 8];
+        let mut inner_count = 0;
+        let mut leaf_prims = 0;
+        for (i, &child) in children.iter().enumerate() {
+            if child == EMPTY {
+                continue;
+            }
+            let child_aabb = self.bvh2.nodes[child as usize].aabb();
+            let lo = ((child_aabb.min - aabb.min) * rcp_e)
+                .floor()
+                .clamp(Vec3A::ZERO, Vec3A::splat(255.0));
+            let hi = ((child_aabb.max - aabb.min) * rcp_e)
+                .ceil()
+                .clamp(Vec3A::ZERO, Vec3A::splat(255.0));
+            (out.child_min_x[i], out.child_min_y[i], out.child_min_z[i]) =
+                (lo.x as u8, lo.y as u8, lo.z as u8);
+            (out.child_max_x[i], out.child_max_y[i], out.child_max_z[i]) =
+                (hi.x as u8, hi.y as u8, hi.z as u8);
+            if self.is_internal(child) {
+                out.imask |= 1 << i;
+                out.child_meta[i] = (24 + i as u8) | 0b0010_0000;
+                inner[inner_count] = child;
+                inner_count += 1;
+                // What its layout will read first (a tenth of the pass).
+                let g = self.bvh2.nodes[child as usize].first_index as usize;
+                prefetch(&self.bvh2.nodes[g]);
+                prefetch(&self.bvh2.nodes[g + 1]);
+                prefetch(&self.decisions[g]);
+                prefetch(&self.decisions[g + 1]);
+            } else {
+                let first = leaf_prims;
+                self.leaf_primitives(child as usize, prims, &mut leaf_prims);
+                // The three high bits count the leaf's primitives in unary.
+                out.child_meta[i] = first as u8
+                    | match leaf_prims - first {
+                        1 => 0b0010_0000,
+                        2 => 0b0110_0000,
+                        3 => 0b1110_0000,
+                        n => unreachable!("a leaf of {n} primitives"),
+                    };
+            }
+        }
+
+        // Split the output into the children's nodes and, per child, its
+        // subtree's nodes and primitives.
+        let (slots, mut rest) = below.split_at_mut(inner_count);
+        let mut prim_rest = &mut prims[leaf_prims..];
+        let mut rest_base = below_base + inner_count as u32;
+        let mut prim_at = prim_base + leaf_prims as u32;
+        let mut jobs = Vec::new();
+        for (&child, slot) in inner[..inner_count].iter().zip(slots) {
+            let c = child as usize;
+            let (sub, tail) = rest.split_at_mut(self.below(c));
+            let (sub_prims, prim_tail) = prim_rest.split_at_mut(self.prims(c));
+            (rest, prim_rest) = (tail, prim_tail);
+            let job = (c, slot, sub, rest_base, sub_prims, prim_at);
+            rest_base += job.2.len() as u32;
+            prim_at += job.4.len() as u32;
+            if depth < LAYOUT_FORK_DEPTH {
+                jobs.push(job);
+            } else {
+                let (c, slot, sub, base, sub_prims, pbase) = job;
+                *slot = self.layout(c, sub, base, sub_prims, pbase, depth + 1);
+            }
+        }
+        jobs.into_par_iter()
+            .for_each(|(c, slot, sub, base, sub_prims, pbase)| {
+                *slot = self.layout(c, sub, base, sub_prims, pbase, depth + 1);
+            });
+        out
+    }
+}

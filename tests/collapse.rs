@@ -1,0 +1,226 @@
+//! The parallel BVH collapse (`systems::collapse`) against obvhs' serial
+//! `bvh2_to_cwbvh`, its arbiter: the same compressed wide BVH, node for
+//! node and primitive for primitive, on random soups at every scale,
+//! degenerate meshes, every build preset, real glTF meshes, and 1, 2 and 3
+//! worker threads.
+
+mod common;
+
+use common::Rng;
+use glam::Vec3A;
+use obvhs::BvhBuildParams;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+use obvhs::ploc::PlocBuilder;
+use obvhs::triangle::Triangle;
+use wavetrace::settings::BvhQuality;
+use wavetrace::systems::collapse::{build_bvh8_from_tris, collapse};
+
+fn bvh2(tris: &[Triangle], p: BvhBuildParams) -> Bvh2 {
+    let mut bvh2 = PlocBuilder::with_capacity(tris.len()).build(
+        p.ploc_search_distance,
+        tris,
+        (0..tris.len() as u32).collect(),
+        p.sort_precision,
+        p.search_depth_threshold,
+    );
+    ReinsertionOptimizer::default().run(&mut bvh2, p.reinsertion_batch_ratio, None);
+    bvh2
+}
+
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn assert_same(what: &str, got: &CwBvh, want: &CwBvh) {
+    assert_eq!(got.nodes.len(), want.nodes.len(), "{what}: node count");
+    if let Some(i) = (0..got.nodes.len()).find(|&i| got.nodes[i] != want.nodes[i]) {
+        panic!(
+            "{what}: node {i} of {} differs:\n got  {:?}\n want {:?}",
+            got.nodes.len(),
+            got.nodes[i],
+            want.nodes[i]
+        );
+    }
+    assert_eq!(
+        got.primitive_indices, want.primitive_indices,
+        "{what}: primitive order"
+    );
+    assert_eq!(got.total_aabb, want.total_aabb, "{what}: bounds");
+    assert_eq!(got.uses_spatial_splits, want.uses_spatial_splits, "{what}");
+}
+
+/// The collapse of `tris`' binary BVH (built with `p`) equals obvhs' for
+/// every leaf size and thread count.
+fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
+    let b = bvh2(tris, p);
+    for leaf in 1..=3 {
+        let want = bvh2_to_cwbvh(&b, leaf, true, false);
+        for threads in [1, 2, 3] {
+            let got = on_threads(threads, || collapse(&b, leaf));
+            assert_same(
+                &format!("{what}, {leaf} per leaf, {threads} threads"),
+                &got,
+                &want,
+            );
+        }
+    }
+}
+
+fn v(p: glam::DVec3) -> Vec3A {
+    Vec3A::new(p.x as f32, p.y as f32, p.z as f32)
+}
+
+/// `n` triangles of size about `size / 50` scattered through a cube of
+/// side `size` around `centre`.
+fn soup(rng: &mut Rng, n: usize, centre: f64, size: f64) -> Vec<Triangle> {
+    (0..n)
+        .map(|_| {
+            let c = glam::DVec3::splat(centre) + rng.in_ball() * size;
+            let t = |rng: &mut Rng| v(c + rng.in_ball() * (size / 50.0));
+            Triangle {
+                v0: t(rng),
+                v1: t(rng),
+                v2: t(rng),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn random_soups_at_every_scale() {
+    let mut rng = Rng::new(7);
+    for n in [1, 2, 3, 4, 9, 17, 100, 3000, 40_000] {
+        for (centre, size) in [(0.0, 1.0), (1e-5, 1e-6), (3e5, 1e5), (-2e9, 1e8)] {
+            let tris = soup(&mut rng, n, centre, size);
+            check(
+                &format!("{n} triangles at {centre} size {size}"),
+                &tris,
+                BvhBuildParams::medium_build(),
+            );
+        }
+    }
+}
+
+#[test]
+fn every_preset() {
+    let mut rng = Rng::new(11);
+    let tris = soup(&mut rng, 20_000, 0.0, 10.0);
+    for q in BvhQuality::ALL {
+        let p = q.params();
+        check(q.name(), &tris, p);
+        // The whole build, spatial pre-splits included where the preset
+        // asks for them.
+        let want = build_cwbvh_from_tris(&tris, p, &mut Default::default());
+        for threads in [1, 2] {
+            let got = on_threads(threads, || build_bvh8_from_tris(&tris, p));
+            assert_same(
+                &format!("{} build, {threads} threads", q.name()),
+                &got,
+                &want,
+            );
+        }
+    }
+}
+
+#[test]
+fn degenerate_meshes() {
+    let p = BvhBuildParams::medium_build();
+    // A regular grid: many equal boxes and equal costs.
+    let mut grid = Vec::new();
+    for i in 0..60 {
+        for j in 0..60 {
+            let (x, z) = (i as f32, j as f32);
+            grid.push(Triangle {
+                v0: Vec3A::new(x, 0.0, z),
+                v1: Vec3A::new(x + 1.0, 0.0, z),
+                v2: Vec3A::new(x, 0.0, z + 1.0),
+            });
+        }
+    }
+    check("flat grid", &grid, p);
+    // A fan around one vertex, and triangles collapsed to points and lines.
+    let fan: Vec<Triangle> = (0..500)
+        .map(|i| {
+            let a = i as f32 * 0.0125;
+            Triangle {
+                v0: Vec3A::ZERO,
+                v1: Vec3A::new(a.cos(), a.sin(), 0.0),
+                v2: Vec3A::new((a + 0.0125).cos(), (a + 0.0125).sin(), 0.0),
+            }
+        })
+        .collect();
+    check("fan", &fan, p);
+    let mut rng = Rng::new(3);
+    let slivers: Vec<Triangle> = (0..400)
+        .map(|i| {
+            let a = v(rng.in_ball());
+            let b = if i % 2 == 0 { a } else { v(rng.in_ball()) };
+            Triangle {
+                v0: a,
+                v1: b,
+                v2: a,
+            }
+        })
+        .collect();
+    check("points and lines", &slivers, p);
+    let sphere = common::icosphere(5);
+    let tris: Vec<Triangle> = sphere
+        .indices
+        .iter()
+        .map(|t| {
+            let p = |i: u32| Vec3A::from(sphere.positions[i as usize]);
+            Triangle {
+                v0: p(t[0]),
+                v1: p(t[1]),
+                v2: p(t[2]),
+            }
+        })
+        .collect();
+    check("icosphere", &tris, p);
+}
+
+#[test]
+fn real_gltf_meshes() {
+    let Some(shared) = common::shared("the glTF collapse test") else {
+        return;
+    };
+    for asset in [
+        "CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb",
+        "Suzanne/glTF/Suzanne.gltf",
+        "SpecularTest/glTF-Binary/SpecularTest.glb",
+        "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
+    ] {
+        let path = shared.join("assets/gltf").join(asset);
+        let scene = wavetrace::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+        let mut meshes = 0;
+        for mesh in scene
+            .world
+            .query::<&wavetrace::scene::components::MeshGeometry>()
+            .iter()
+        {
+            let tris: Vec<Triangle> = mesh
+                .indices
+                .iter()
+                .map(|t| {
+                    let p = |i: u32| Vec3A::from(mesh.positions[i as usize]);
+                    Triangle {
+                        v0: p(t[0]),
+                        v1: p(t[1]),
+                        v2: p(t[2]),
+                    }
+                })
+                .collect();
+            check(asset, &tris, BvhBuildParams::medium_build());
+            meshes += 1;
+        }
+        assert!(meshes > 0, "{asset}: no meshes");
+    }
+}
