@@ -58,7 +58,7 @@ pub struct AccelFrame {
 pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     let tris: Vec<Triangle> = mesh
         .indices
-        .iter()
+        .par_iter()
         .map(|&[a, b, c]| Triangle {
             v0: mesh.positions[a as usize].into(),
             v1: mesh.positions[b as usize].into(),
@@ -74,7 +74,7 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     };
     let triangles = bvh
         .primitive_indices
-        .iter()
+        .par_iter()
         .map(|&i| {
             let t = &tris[i as usize];
             [t.v0, t.v1, t.v2]
@@ -83,13 +83,13 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     let order = &bvh.primitive_indices;
     let normals = mesh.normals.as_ref().map(|n| {
         order
-            .iter()
+            .par_iter()
             .map(|&i| mesh.indices[i as usize].map(|v| Vec3A::from(n[v as usize])))
             .collect()
     });
     let per_vertex = |attr: &Vec<glam::Vec2>| -> Vec<[glam::Vec2; 3]> {
         order
-            .iter()
+            .par_iter()
             .map(|&i| mesh.indices[i as usize].map(|v| attr[v as usize]))
             .collect()
     };
@@ -99,14 +99,14 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     ];
     let colors = mesh.colors.as_ref().map(|c| {
         order
-            .iter()
+            .par_iter()
             .map(|&i| mesh.indices[i as usize].map(|v| c[v as usize]))
             .collect()
     });
     let slots = mesh
         .slots
         .as_ref()
-        .map(|s| order.iter().map(|&i| s[i as usize]).collect());
+        .map(|s| order.par_iter().map(|&i| s[i as usize]).collect());
     let mut bounds = Aabb::empty();
     for p in &mesh.positions {
         bounds.extend((*p).into());
@@ -198,8 +198,11 @@ fn separate_duplicates(boxes: &mut [Aabb]) {
 /// ([`separate_duplicates`]), or `None` when no box repeats more than 64
 /// times. Pairs of equal boxes are common (a rectangle cut
 /// into two triangles) and harmless; what makes PLOC quadratic is a large
-/// group of them. The check sorts one 64-bit hash per box (a few percent of
-/// a build); only a long run of equal hashes goes on to the exact pass.
+/// group of them. The check counts one 64-bit hash per box into about two
+/// buckets per box (a few milliseconds for a million triangles); only a
+/// bucket of more than 64 goes on to sorting the hashes, and only a long
+/// run of equal hashes to the exact pass. Equal hashes share a bucket, so
+/// the counts pass no mesh the sort would have stopped.
 /// A box by its exact bits.
 fn box_key(b: &Aabb) -> [u32; 6] {
     [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits)
@@ -212,6 +215,9 @@ fn duplicates_separated(tris: &[Triangle]) -> Option<Vec<Aabb>> {
     use std::hash::{BuildHasher, Hasher};
     let key = box_key;
     let hasher = BuildHasherDefault::<FxHasher>::default();
+    if tris.len() <= MAX_REPEATS {
+        return None;
+    }
     let mut hashes: Vec<u64> = tris
         .par_iter()
         .map(|t| {
@@ -222,6 +228,17 @@ fn duplicates_separated(tris: &[Triangle]) -> Option<Vec<Aabb>> {
             h.finish()
         })
         .collect();
+    // The hash's high bits pick the bucket (FxHash mixes them best).
+    let bits = (2 * tris.len()).next_power_of_two().trailing_zeros();
+    let mut load = vec![0u8; 1 << bits];
+    let overfull = hashes.iter().any(|&h| {
+        let n = &mut load[(h >> (64 - bits)) as usize];
+        *n = n.saturating_add(1);
+        *n as usize > MAX_REPEATS
+    });
+    if !overfull {
+        return None;
+    }
     hashes.par_sort_unstable();
     let longest = hashes
         .chunk_by(|a, b| a == b)

@@ -16,6 +16,7 @@
 use glam::{UVec2, Vec3A};
 use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::cwbvh::{CwBvh, Traversal};
+use rayon::prelude::*;
 
 use super::BoxRay;
 use crate::geom::float::gamma;
@@ -353,7 +354,7 @@ impl Bvh8 {
     /// `bvh`'s tree with every node's planes decoded.
     pub fn new(bvh: CwBvh) -> Self {
         Self {
-            nodes: bvh.nodes.iter().map(Node8::new).collect(),
+            nodes: bvh.nodes.par_iter().map(Node8::new).collect(),
             primitive_indices: bvh.primitive_indices,
         }
     }
