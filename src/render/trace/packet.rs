@@ -223,6 +223,11 @@ trait Leaf {
     /// order) with the `lanes` whose ray reached it; may lower lanes'
     /// `cull` (closest hit); returns the lanes that are finished (any hit).
     fn visit(&mut self, prim: u32, lanes: u8, rays: &mut Packet) -> u8;
+
+    /// Asks for what visiting slot `prim` will read (nothing, unless
+    /// overridden).
+    #[inline(always)]
+    fn prefetch(&self, _prim: u32) {}
 }
 
 /// Walks `bvh` with the packet's `active` lanes, handing each primitive
@@ -354,19 +359,45 @@ enum Step {
     Finished,
 }
 
+/// The leaves one step of a lane's walk found and prefetched, for the
+/// lane's next step to visit ([`lane_step`] with `DEFER_LEAVES`).
+#[derive(Clone, Copy, Default)]
+struct Leaves {
+    /// First slot and slot count of each.
+    slots: [(u32, u32); 8],
+    len: usize,
+}
+
 /// One step of lane `i`'s walk on its own, with box ray `ray`: the node on
 /// top of its `stack`, tested with the one-ray node test over its eight
 /// children; its leaves visited, its inner children pushed far to near
 /// (so the nearest is walked first) and their nodes prefetched.
+///
+/// With `DEFER_LEAVES`, the leaves are prefetched and left in `leaves`, and
+/// visited by the lane's next step before it pops: the lane makes the same
+/// triangle tests with the same `cull`, in the same order, and only the
+/// other lanes' steps run in between, which gives the triangles time to
+/// arrive.
 #[inline(always)]
-fn lane_step(
+fn lane_step<const DEFER_LEAVES: bool>(
     bvh: &Bvh8,
     rays: &mut Packet,
     i: usize,
     ray: &mut BoxRay,
     stack: &mut Vec<(f32, u32)>,
+    leaves: &mut Leaves,
     leaf: &mut impl Leaf,
 ) -> Step {
+    if DEFER_LEAVES {
+        let found = std::mem::take(leaves);
+        for &(first, count) in &found.slots[..found.len] {
+            for p in first..first + count {
+                if leaf.visit(p, 1 << i, rays) != 0 {
+                    return Step::Finished;
+                }
+            }
+        }
+    }
     let Some((t, n)) = stack.pop() else {
         return Step::Done;
     };
@@ -381,6 +412,14 @@ fn lane_step(
     for c in lanes(hit) {
         if node.is_leaf(c) {
             let (first, count) = node.child_primitives(c);
+            if DEFER_LEAVES {
+                for p in first..first + count {
+                    leaf.prefetch(p);
+                }
+                leaves.slots[leaves.len] = (first, count);
+                leaves.len += 1;
+                continue;
+            }
             for p in first..first + count {
                 if leaf.visit(p, 1 << i, rays) != 0 {
                     return Step::Finished;
@@ -414,7 +453,7 @@ fn walk_lane(
     stack.clear();
     stack.push((f32::NEG_INFINITY, root));
     loop {
-        match lane_step(bvh, rays, i, &mut ray, stack, leaf) {
+        match lane_step::<false>(bvh, rays, i, &mut ray, stack, &mut Leaves::default(), leaf) {
             Step::Walked => {}
             Step::Done => return 0,
             Step::Finished => return 1 << i,
@@ -440,9 +479,19 @@ fn walk_lanes(
 ) {
     let mut boxes: [BoxRay; LANES] =
         std::array::from_fn(|i| BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]));
+    let mut leaves = [Leaves::default(); LANES];
     while pending != 0 {
         for i in lanes(pending) {
-            if lane_step(bvh, rays, i, &mut boxes[i], &mut stacks[i], leaf) != Step::Walked {
+            let step = lane_step::<true>(
+                bvh,
+                rays,
+                i,
+                &mut boxes[i],
+                &mut stacks[i],
+                &mut leaves[i],
+                leaf,
+            );
+            if step != Step::Walked {
                 pending &= !(1 << i);
             }
         }
@@ -491,6 +540,11 @@ impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
 }
 
 impl<A: Fn(TriangleHit) -> bool> Leaf for ClosestTriangles<'_, A> {
+    #[inline(always)]
+    fn prefetch(&self, prim: u32) {
+        prefetch(&self.blas.triangles[prim as usize]);
+    }
+
     #[inline(always)]
     fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
         let [p0, p1, p2] = self.blas.triangles[prim as usize];
@@ -550,6 +604,11 @@ impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
 }
 
 impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
+    #[inline(always)]
+    fn prefetch(&self, prim: u32) {
+        prefetch(&self.blas.triangles[prim as usize]);
+    }
+
     #[inline(always)]
     fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
         let [p0, p1, p2] = self.blas.triangles[prim as usize];
