@@ -224,3 +224,43 @@ fn real_gltf_meshes() {
         assert!(meshes > 0, "{asset}: no meshes");
     }
 }
+
+/// 10,000 nested triangles: PLOC pairs each with the next larger one, so
+/// the binary tree is a chain 10,000 deep. The collapse walks it with
+/// explicit stacks, on workers with a 256 KiB stack (a recursion of the
+/// collapse's frame size would need megabytes).
+#[test]
+fn a_chain_ten_thousand_deep() {
+    let tris: Vec<Triangle> = (0..10_000)
+        .map(|k| {
+            let x = 1.001f32.powi(k);
+            Triangle {
+                v0: Vec3A::new(-x, -x, 0.0),
+                v1: Vec3A::new(x, -x, 0.0),
+                v2: Vec3A::new(0.0, x, 0.0),
+            }
+        })
+        .collect();
+    let b = bvh2(&tris, BvhBuildParams::medium_build());
+    let mut stack = vec![(0usize, 1usize)];
+    let mut depth = 0;
+    while let Some((n, d)) = stack.pop() {
+        depth = depth.max(d);
+        let node = &b.nodes[n];
+        if node.prim_count == 0 {
+            stack.push((node.first_index as usize, d + 1));
+            stack.push((node.first_index as usize + 1, d + 1));
+        }
+    }
+    assert!(depth > 5000, "the binary tree is {depth} deep");
+    let want = bvh2_to_cwbvh(&b, 3, true, false);
+    for threads in [1, 2] {
+        let got = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .stack_size(256 << 10)
+            .build()
+            .unwrap()
+            .install(|| collapse(&b, 3));
+        assert_same(&format!("chain, {threads} threads"), &got, &want);
+    }
+}

@@ -87,10 +87,11 @@ pub fn build_bvh8_from_tris(triangles: &[Triangle], params: BvhBuildParams) -> C
 const PRIM_COST: f32 = 0.3;
 /// 1 / 255: the eight-bit child planes' scale.
 const DENOM: f32 = 1.0 / 255.0;
-/// Levels of the binary tree below which the cost pass stops forking.
-const COST_FORK_DEPTH: u32 = 12;
-/// Levels of the wide tree below which the layout pass stops forking.
-const LAYOUT_FORK_DEPTH: u32 = 4;
+/// Binary nodes per task of the cost pass, about: it forks at the levels
+/// above, so a small tree is collapsed without forking at all.
+const COST_TASK_NODES: usize = 16 << 10;
+/// Wide nodes per task of the layout pass, about.
+const LAYOUT_TASK_NODES: usize = 256;
 /// An empty child slot.
 const EMPTY: u32 = u32::MAX;
 
@@ -153,6 +154,10 @@ struct Costs {
 struct Collapse<'a> {
     bvh2: &'a Bvh2,
     max_prims_per_leaf: u32,
+    /// Levels of the binary tree the cost pass forks at (two tasks each).
+    cost_forks: u32,
+    /// Levels of the wide tree the layout pass forks at (up to eight).
+    layout_forks: u32,
     decisions: Vec<AtomicU64>,
     /// Primitives (low half) and wide nodes below the node as a wide node
     /// (high half).
@@ -170,17 +175,30 @@ pub fn collapse(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
     }
     let table =
         || -> Vec<AtomicU64> { (0..n).into_par_iter().map(|_| AtomicU64::new(0)).collect() };
-    let c = Collapse {
+    let mut c = Collapse {
         bvh2,
         max_prims_per_leaf: max_prims_per_leaf.clamp(1, 3),
+        cost_forks: (n / COST_TASK_NODES).checked_ilog2().unwrap_or(0),
+        layout_forks: 0,
         decisions: table(),
         counts: table(),
     };
     let root = c.cost(0, 0);
+    c.layout_forks = (root.below[0] as usize / LAYOUT_TASK_NODES)
+        .checked_ilog(8)
+        .unwrap_or(0);
     let mut nodes = vec![CwBvhNode::default(); 1 + root.below[0] as usize];
     let mut primitive_indices = vec![0u32; root.prims as usize];
     let (first, rest) = nodes.split_first_mut().expect("one node at least");
-    *first = c.layout(0, rest, 1, &mut primitive_indices, 0, 0);
+    let root = Job {
+        node: 0,
+        slot: first,
+        below: rest,
+        below_base: 1,
+        prims: &mut primitive_indices,
+        prim_base: 0,
+    };
+    c.layout(root, 0);
     CwBvh {
         nodes,
         primitive_indices,
@@ -204,44 +222,80 @@ impl Collapse<'_> {
     }
 
     /// Fills the tables for the subtree at `node`, children first, and
-    /// returns its costs and counts.
+    /// returns its costs and counts: forking over the top `cost_forks`
+    /// levels, then on an explicit stack, since a binary tree can be as
+    /// deep as it has leaves (10,000 nested triangles make one so).
     fn cost(&self, node: usize, depth: u32) -> Costs {
         let b = &self.bvh2.nodes[node];
-        let half_area = b.aabb().half_area();
-        if b.prim_count != 0 {
-            assert_eq!(
-                b.prim_count, 1,
-                "the collapse expects one primitive per binary leaf"
-            );
-            let leaf = Decision {
-                kind: Kind::Leaf,
-                left: 0,
-                right: 0,
-            };
-            self.decisions[node].store(u64::from_ne_bytes([leaf.pack(); 8]), Relaxed);
-            self.counts[node].store(1, Relaxed);
-            return Costs {
-                cost: [half_area * b.prim_count as f32 * PRIM_COST; 7],
-                below: [0; 7],
-                prims: 1,
-            };
+        if b.is_leaf() || depth >= self.cost_forks {
+            return self.cost_serial(node);
         }
         let (l, r) = (b.first_index as usize, b.first_index as usize + 1);
-        // The grandchildren, which the walk of the first child's subtree
-        // leaves time to fetch before the second's: a fifth of the pass.
-        for c in [l, r] {
-            let child = &self.bvh2.nodes[c];
-            if !child.is_leaf() {
-                let g = child.first_index as usize;
-                prefetch(&self.bvh2.nodes[g]);
-                prefetch(&self.bvh2.nodes[g + 1]);
+        let (cl, cr) = rayon::join(|| self.cost(l, depth + 1), || self.cost(r, depth + 1));
+        self.combine(node, &cl, &cr)
+    }
+
+    /// [`Self::cost`] on one thread, children before parents, first
+    /// children first.
+    fn cost_serial(&self, root: usize) -> Costs {
+        // `(node, false)` asks for a node's children, `(node, true)` for
+        // the node once their costs are on `done`.
+        let mut todo = vec![(root, false)];
+        let mut done: Vec<Costs> = Vec::new();
+        while let Some((node, children_done)) = todo.pop() {
+            let b = &self.bvh2.nodes[node];
+            if b.is_leaf() {
+                done.push(self.leaf(node));
+            } else if children_done {
+                let cr = done.pop().expect("second child's costs");
+                let cl = done.pop().expect("first child's costs");
+                done.push(self.combine(node, &cl, &cr));
+            } else {
+                let (l, r) = (b.first_index as usize, b.first_index as usize + 1);
+                // The grandchildren, which the walk of the first child's
+                // subtree leaves time to fetch before the second's: a fifth
+                // of the pass.
+                for c in [l, r] {
+                    let child = &self.bvh2.nodes[c];
+                    if !child.is_leaf() {
+                        let g = child.first_index as usize;
+                        prefetch(&self.bvh2.nodes[g]);
+                        prefetch(&self.bvh2.nodes[g + 1]);
+                    }
+                }
+                todo.extend([(node, true), (r, false), (l, false)]);
             }
         }
-        let (cl, cr) = if depth < COST_FORK_DEPTH {
-            rayon::join(|| self.cost(l, depth + 1), || self.cost(r, depth + 1))
-        } else {
-            (self.cost(l, depth + 1), self.cost(r, depth + 1))
+        done.pop().expect("the root's costs")
+    }
+
+    /// The costs of binary leaf `node`, recorded.
+    fn leaf(&self, node: usize) -> Costs {
+        let b = &self.bvh2.nodes[node];
+        assert_eq!(
+            b.prim_count, 1,
+            "the collapse expects one primitive per binary leaf"
+        );
+        let leaf = Decision {
+            kind: Kind::Leaf,
+            left: 0,
+            right: 0,
         };
+        self.decisions[node].store(u64::from_ne_bytes([leaf.pack(); 8]), Relaxed);
+        self.counts[node].store(1, Relaxed);
+        Costs {
+            cost: [b.aabb().half_area() * b.prim_count as f32 * PRIM_COST; 7],
+            below: [0; 7],
+            prims: 1,
+        }
+    }
+
+    /// The costs of inner binary node `node` from its children's `cl` and
+    /// `cr`, recorded.
+    fn combine(&self, node: usize, cl: &Costs, cr: &Costs) -> Costs {
+        let b = &self.bvh2.nodes[node];
+        let half_area = b.aabb().half_area();
+        let (l, r) = (b.first_index as usize, b.first_index as usize + 1);
         let prims = cl.prims + cr.prims;
         let mut cost = [0.0; 7];
         let mut decisions = [Decision {
@@ -309,7 +363,7 @@ impl Collapse<'_> {
                 0
             }
         };
-        let below = decisions.map(|d| held(&cl, l, d.left) + held(&cr, r, d.right));
+        let below = decisions.map(|d| held(cl, l, d.left) + held(cr, r, d.right));
         self.decisions[node].store(
             u64::from_ne_bytes(std::array::from_fn(|i| {
                 decisions.get(i).map_or(0, |d| d.pack())
@@ -417,20 +471,33 @@ impl Collapse<'_> {
         }
     }
 
-    /// Lays out wide node `node` and its subtree: its children's nodes go
-    /// to the front of `below` (index `below_base` on), their subtrees
-    /// after them in slot order; its leaves' primitives to the front of
-    /// `prims` (index `prim_base` on), its children's after them. Returns
-    /// the node.
-    fn layout(
-        &self,
-        node: usize,
-        below: &mut [CwBvhNode],
-        below_base: u32,
-        prims: &mut [u32],
-        prim_base: u32,
-        depth: u32,
-    ) -> CwBvhNode {
+    /// Lays out the subtree of `job`'s node: forking over the top
+    /// `layout_forks` levels, then from a work list (jobs write disjoint
+    /// slices, so their order is free).
+    fn layout(&self, job: Job<'_>, depth: u32) {
+        if depth < self.layout_forks {
+            let mut jobs = Vec::new();
+            self.layout_node(job, &mut jobs);
+            jobs.into_par_iter().for_each(|j| self.layout(j, depth + 1));
+        } else {
+            let mut jobs = vec![job];
+            while let Some(j) = jobs.pop() {
+                self.layout_node(j, &mut jobs);
+            }
+        }
+    }
+
+    /// Lays out `job`'s wide node, and adds a job for each of its inner
+    /// children to `jobs`.
+    fn layout_node<'o>(&self, job: Job<'o>, jobs: &mut Vec<Job<'o>>) {
+        let Job {
+            node,
+            slot,
+            below,
+            below_base,
+            prims,
+            prim_base,
+        } = job;
         let aabb = self.bvh2.nodes[node].aabb();
         let e = ((aabb.max - aabb.min).max(Vec3A::splat(1e-20)) * DENOM)
             .log2()
@@ -488,6 +555,7 @@ impl Collapse<'_> {
                     };
             }
         }
+        *slot = out;
 
         // Split the output into the children's nodes and, per child, its
         // subtree's nodes and primitives.
@@ -495,26 +563,37 @@ impl Collapse<'_> {
         let mut prim_rest = &mut prims[leaf_prims..];
         let mut rest_base = below_base + inner_count as u32;
         let mut prim_at = prim_base + leaf_prims as u32;
-        let mut jobs = Vec::new();
+        let first_job = jobs.len();
         for (&child, slot) in inner[..inner_count].iter().zip(slots) {
             let c = child as usize;
             let (sub, tail) = rest.split_at_mut(self.below(c));
             let (sub_prims, prim_tail) = prim_rest.split_at_mut(self.prims(c));
             (rest, prim_rest) = (tail, prim_tail);
-            let job = (c, slot, sub, rest_base, sub_prims, prim_at);
-            rest_base += job.2.len() as u32;
-            prim_at += job.4.len() as u32;
-            if depth < LAYOUT_FORK_DEPTH {
-                jobs.push(job);
-            } else {
-                let (c, slot, sub, base, sub_prims, pbase) = job;
-                *slot = self.layout(c, sub, base, sub_prims, pbase, depth + 1);
-            }
+            let job = Job {
+                node: c,
+                slot,
+                below_base: rest_base,
+                prim_base: prim_at,
+                below: sub,
+                prims: sub_prims,
+            };
+            rest_base += job.below.len() as u32;
+            prim_at += job.prims.len() as u32;
+            jobs.push(job);
         }
-        jobs.into_par_iter()
-            .for_each(|(c, slot, sub, base, sub_prims, pbase)| {
-                *slot = self.layout(c, sub, base, sub_prims, pbase, depth + 1);
-            });
-        out
+        // The work list pops the first child next, as a recursion would.
+        jobs[first_job..].reverse();
     }
+}
+
+/// One wide node for the layout to write: binary node `node` as the wide
+/// node in `slot`, its descendants in `below` (index `below_base` on) and
+/// its primitives in `prims` (index `prim_base` on).
+struct Job<'o> {
+    node: usize,
+    slot: &'o mut CwBvhNode,
+    below: &'o mut [CwBvhNode],
+    below_base: u32,
+    prims: &'o mut [u32],
+    prim_base: u32,
 }
