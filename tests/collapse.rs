@@ -9,27 +9,13 @@ mod common;
 use common::Rng;
 use glam::Vec3A;
 use obvhs::BvhBuildParams;
-use obvhs::bvh2::Bvh2;
-use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
-use obvhs::ploc::PlocBuilder;
 use obvhs::triangle::Triangle;
 use wavetrace::settings::BvhQuality;
-use wavetrace::systems::collapse::{build_bvh8_from_tris, collapse};
-
-fn bvh2(tris: &[Triangle], p: BvhBuildParams) -> Bvh2 {
-    let mut bvh2 = PlocBuilder::with_capacity(tris.len()).build(
-        p.ploc_search_distance,
-        tris,
-        (0..tris.len() as u32).collect(),
-        p.sort_precision,
-        p.search_depth_threshold,
-    );
-    ReinsertionOptimizer::default().run(&mut bvh2, p.reinsertion_batch_ratio, None);
-    bvh2
-}
+use wavetrace::systems::accel::mesh_triangles;
+use wavetrace::systems::collapse::{build_bvh2, build_bvh8_from_tris, collapse};
 
 fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()
@@ -60,7 +46,7 @@ fn assert_same(what: &str, got: &CwBvh, want: &CwBvh) {
 /// The collapse of `tris`' binary BVH (built with `p`) equals obvhs' for
 /// every leaf size and thread count.
 fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
-    let b = bvh2(tris, p);
+    let b = build_bvh2(tris, p);
     for leaf in 1..=3 {
         let want = bvh2_to_cwbvh(&b, leaf, true, false);
         for threads in [1, 2, 3] {
@@ -171,20 +157,7 @@ fn degenerate_meshes() {
         })
         .collect();
     check("points and lines", &slivers, p);
-    let sphere = common::icosphere(5);
-    let tris: Vec<Triangle> = sphere
-        .indices
-        .iter()
-        .map(|t| {
-            let p = |i: u32| Vec3A::from(sphere.positions[i as usize]);
-            Triangle {
-                v0: p(t[0]),
-                v1: p(t[1]),
-                v2: p(t[2]),
-            }
-        })
-        .collect();
-    check("icosphere", &tris, p);
+    check("icosphere", &mesh_triangles(&common::icosphere(5)), p);
 }
 
 #[test]
@@ -206,19 +179,7 @@ fn real_gltf_meshes() {
             .query::<&wavetrace::scene::components::MeshGeometry>()
             .iter()
         {
-            let tris: Vec<Triangle> = mesh
-                .indices
-                .iter()
-                .map(|t| {
-                    let p = |i: u32| Vec3A::from(mesh.positions[i as usize]);
-                    Triangle {
-                        v0: p(t[0]),
-                        v1: p(t[1]),
-                        v2: p(t[2]),
-                    }
-                })
-                .collect();
-            check(asset, &tris, BvhBuildParams::medium_build());
+            check(asset, &mesh_triangles(mesh), BvhBuildParams::medium_build());
             meshes += 1;
         }
         assert!(meshes > 0, "{asset}: no meshes");
@@ -241,7 +202,7 @@ fn a_chain_ten_thousand_deep() {
             }
         })
         .collect();
-    let b = bvh2(&tris, BvhBuildParams::medium_build());
+    let b = build_bvh2(&tris, BvhBuildParams::medium_build());
     let mut stack = vec![(0usize, 1usize)];
     let mut depth = 0;
     while let Some((n, d)) = stack.pop() {

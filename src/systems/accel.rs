@@ -56,15 +56,7 @@ pub struct AccelFrame {
 /// Builds the BLAS of a mesh: triangles reordered to BVH primitive order so
 /// that a primitive id indexes them directly.
 pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
-    let tris: Vec<Triangle> = mesh
-        .indices
-        .par_iter()
-        .map(|&[a, b, c]| Triangle {
-            v0: mesh.positions[a as usize].into(),
-            v1: mesh.positions[b as usize].into(),
-            v2: mesh.positions[c as usize].into(),
-        })
-        .collect();
+    let tris = mesh_triangles(mesh);
     // Exact duplicates (a mesh of copies of one triangle) make PLOC
     // quadratic; they are told apart as for instances, from the boxes. A
     // mesh without them is built from its triangles as always.
@@ -124,6 +116,18 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
         slots,
         bounds,
     }
+}
+
+/// A mesh's triangles in index order, as obvhs builds over them.
+pub fn mesh_triangles(mesh: &MeshGeometry) -> Vec<Triangle> {
+    mesh.indices
+        .par_iter()
+        .map(|&[a, b, c]| Triangle {
+            v0: mesh.positions[a as usize].into(),
+            v1: mesh.positions[b as usize].into(),
+            v2: mesh.positions[c as usize].into(),
+        })
+        .collect()
 }
 
 /// Local-space bounds of a bounded shape.

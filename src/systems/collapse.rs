@@ -32,6 +32,12 @@ use crate::geom::prefetch;
 /// `build_cwbvh` does (PLOC, reinsertion, collapse), with the collapse
 /// in parallel.
 pub fn build_bvh8<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> CwBvh {
+    collapse(&build_bvh2(primitives, params), params.max_prims_per_leaf)
+}
+
+/// The binary BVH the collapse starts from: obvhs' PLOC builder over
+/// `primitives` (one to a leaf), then its reinsertion optimiser.
+pub fn build_bvh2<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> Bvh2 {
     let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
         params.ploc_search_distance,
         primitives,
@@ -40,7 +46,7 @@ pub fn build_bvh8<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> CwB
         params.search_depth_threshold,
     );
     ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
-    collapse(&bvh2, params.max_prims_per_leaf)
+    bvh2
 }
 
 /// Builds the eight-wide BVH of `triangles` as obvhs'
