@@ -261,6 +261,11 @@ fn walk<const DEFER: bool>(
     stack.clear();
     // With `DEFER`, the lanes with subtrees handed over.
     let mut alone = 0u8;
+    let alone_max = if DEFER {
+        defer_max(leaf)
+    } else {
+        LANE_WALK_MAX
+    };
     stack.push(Entry {
         node: 0,
         lanes: active,
@@ -271,13 +276,7 @@ fn walk<const DEFER: bool>(
         if m == 0 {
             continue;
         }
-        if m.count_ones()
-            <= if DEFER {
-                defer_max(leaf)
-            } else {
-                LANE_WALK_MAX
-            }
-        {
+        if m.count_ones() <= alone_max {
             if DEFER {
                 for i in lanes(m) {
                     if alone & (1 << i) == 0 {
