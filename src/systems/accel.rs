@@ -5,7 +5,6 @@ use std::hash::BuildHasherDefault;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use super::collapse::{build_bvh8, build_bvh8_from_tris};
 use glam::{DAffine3, DVec3, Vec3A};
 use hecs::{Entity, World};
 use obvhs::BvhBuildParams;
@@ -13,6 +12,7 @@ use obvhs::aabb::Aabb;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
+use super::collapse::{build_bvh8, build_bvh8_from_tris};
 use crate::render::scene::{Blas, Bvh8};
 use crate::scene::components::{GlobalTransform, MeshGeometry, Shape};
 

@@ -38,13 +38,30 @@ pub fn build_bvh8<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> CwB
 /// The binary BVH the collapse starts from: obvhs' PLOC builder over
 /// `primitives` (one to a leaf), then its reinsertion optimiser.
 pub fn build_bvh2<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> Bvh2 {
+    binary(
+        primitives,
+        (0..primitives.len() as u32).collect(),
+        params,
+        false,
+    )
+}
+
+/// PLOC over `primitives`, whose `indices` name the input primitive each
+/// stands for, then reinsertion.
+fn binary<T: Boundable>(
+    primitives: &[T],
+    indices: Vec<u32>,
+    params: BvhBuildParams,
+    spatial_splits: bool,
+) -> Bvh2 {
     let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
         params.ploc_search_distance,
         primitives,
-        (0..primitives.len() as u32).collect(),
+        indices,
         params.sort_precision,
         params.search_depth_threshold,
     );
+    bvh2.uses_spatial_splits = spatial_splits;
     ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
     bvh2
 }
@@ -77,15 +94,7 @@ pub fn build_bvh8_from_tris(triangles: &[Triangle], params: BvhBuildParams) -> C
         avg_area,
         largest_half_area,
     );
-    let mut bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
-        params.ploc_search_distance,
-        &aabbs,
-        indices,
-        params.sort_precision,
-        params.search_depth_threshold,
-    );
-    bvh2.uses_spatial_splits = true;
-    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    let bvh2 = binary(&aabbs, indices, params, true);
     collapse(&bvh2, params.max_prims_per_leaf)
 }
 
