@@ -2,7 +2,7 @@
 //! `bvh2_to_cwbvh`, its arbiter: the same compressed wide BVH, node for
 //! node and primitive for primitive, on random soups at every scale,
 //! degenerate meshes, every build preset, real glTF meshes, and 1, 2 and 3
-//! worker threads.
+//! worker threads, in the build for AVX2 and FMA and in the baseline build.
 
 mod common;
 
@@ -15,7 +15,7 @@ use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::triangle::Triangle;
 use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::mesh_triangles;
-use wavetrace::systems::collapse::{build_bvh2, build_bvh8_from_tris, collapse};
+use wavetrace::systems::collapse::{build_bvh2, build_bvh8_from_tris, collapse, collapse_baseline};
 
 fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
     rayon::ThreadPoolBuilder::new()
@@ -44,7 +44,8 @@ fn assert_same(what: &str, got: &CwBvh, want: &CwBvh) {
 }
 
 /// The collapse of `tris`' binary BVH (built with `p`) equals obvhs' for
-/// every leaf size and thread count.
+/// every leaf size and thread count, in the build the CPU runs and in the
+/// baseline build.
 fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
     let b = build_bvh2(tris, p);
     for leaf in 1..=3 {
@@ -57,6 +58,8 @@ fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
                 &want,
             );
         }
+        let got = on_threads(2, || collapse_baseline(&b, leaf));
+        assert_same(&format!("{what}, {leaf} per leaf, baseline"), &got, &want);
     }
 }
 

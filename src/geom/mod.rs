@@ -1,7 +1,8 @@
 //! Geometry kernels: ray/shape intersection, floating-point error bounds and
 //! robust ray-origin offsets, the optics of reflection and refraction, and
 //! area lights' exact irradiance and direction sampling; and [`prefetch`],
-//! the cache hint the BVH walks and builds use.
+//! the cache hint the BVH walks and builds use, and [`simd_enabled`], the
+//! CPU check that picks their AVX2 builds.
 //!
 //! Everything here is pure and allocation-free; it knows nothing about the
 //! scene, the ECS world or the wave loop.
@@ -37,4 +38,26 @@ pub fn prefetch<T>(x: &T) {
             }
         }
     }
+}
+
+/// Whether this CPU runs the AVX2 + FMA build of the kernels (detected
+/// once; `WAVETRACE_SIMD=scalar` forces the baseline build, for
+/// comparisons).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn simd_enabled() -> bool {
+    use std::sync::OnceLock;
+    static ENABLED: OnceLock<bool> = OnceLock::new();
+    *ENABLED.get_or_init(|| {
+        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+    })
+}
+
+/// Whether this CPU runs a SIMD build of the kernels: never off x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline]
+pub fn simd_enabled() -> bool {
+    false
 }

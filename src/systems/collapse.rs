@@ -11,7 +11,9 @@
 //! thread, and it took 45% of the 940k-triangle build. Here the cost pass
 //! runs on both halves of the top of the tree at once, and the layout
 //! pass, knowing each subtree's node and primitive counts beforehand,
-//! writes disjoint slices of the output side by side.
+//! writes disjoint slices of the output side by side. Each task's serial
+//! walk runs in a build for AVX2 and FMA where the CPU has them; the
+//! arithmetic is the same (nothing is fused), and so is the tree.
 
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
@@ -26,7 +28,7 @@ use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
 use rayon::prelude::*;
 
-use crate::geom::prefetch;
+use crate::geom::{prefetch, simd_enabled};
 
 /// Builds the eight-wide BVH of `primitives` as obvhs'
 /// `build_cwbvh` does (PLOC, reinsertion, collapse), with the collapse
@@ -153,9 +155,11 @@ impl Decision {
 struct Costs {
     /// The best cost with `i + 1` slots.
     cost: [f32; 7],
-    /// The wide nodes below the node's children when it spends `i + 1`
-    /// slots (a wide node's own is `below[0]`).
-    below: [u32; 7],
+    /// The wide nodes the node's parent holds through it when it hands
+    /// the node `i + 1` slots: those below its children where it hands
+    /// them on, itself and those below it where it is a wide node, none
+    /// where it is a leaf.
+    held: [u32; 7],
     /// Primitives under the node.
     prims: u32,
 }
@@ -169,6 +173,9 @@ struct Costs {
 struct Collapse<'a> {
     bvh2: &'a Bvh2,
     max_prims_per_leaf: u32,
+    /// Whether the serial passes run their AVX2 and FMA build (the CPU has
+    /// them).
+    simd: bool,
     /// Levels of the binary tree the cost pass forks at (two tasks each).
     cost_forks: u32,
     /// Levels of the wide tree the layout pass forks at (up to eight).
@@ -183,7 +190,20 @@ struct Collapse<'a> {
 /// at most `max_prims_per_leaf` (clamped to 1..=3) primitives to a leaf:
 /// the tree obvhs' `bvh2_to_cwbvh(bvh2, max_prims_per_leaf, true, false)`
 /// makes.
+///
+/// Runs the build for AVX2 and FMA where the CPU has them
+/// ([`simd_enabled`]).
 pub fn collapse(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
+    collapse_in(bvh2, max_prims_per_leaf, simd_enabled())
+}
+
+/// [`collapse`] in the baseline build, whatever the CPU (public, so tests
+/// can hold the two builds to the same tree).
+pub fn collapse_baseline(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
+    collapse_in(bvh2, max_prims_per_leaf, false)
+}
+
+fn collapse_in(bvh2: &Bvh2, max_prims_per_leaf: u32, simd: bool) -> CwBvh {
     let n = bvh2.nodes.len();
     if n == 0 {
         return CwBvh::default();
@@ -193,16 +213,16 @@ pub fn collapse(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
     let mut c = Collapse {
         bvh2,
         max_prims_per_leaf: max_prims_per_leaf.clamp(1, 3),
+        simd,
         cost_forks: (n / COST_TASK_NODES).checked_ilog2().unwrap_or(0),
         layout_forks: 0,
         decisions: table(),
         counts: table(),
     };
     let root = c.cost(0, 0);
-    c.layout_forks = (root.below[0] as usize / LAYOUT_TASK_NODES)
-        .checked_ilog(8)
-        .unwrap_or(0);
-    let mut nodes = vec![CwBvhNode::default(); 1 + root.below[0] as usize];
+    let wide = 1 + c.below(0);
+    c.layout_forks = (wide / LAYOUT_TASK_NODES).checked_ilog(8).unwrap_or(0);
+    let mut nodes = vec![CwBvhNode::default(); wide];
     let mut primitive_indices = vec![0u32; root.prims as usize];
     let (first, rest) = nodes.split_first_mut().expect("one node at least");
     let root = Job {
@@ -224,14 +244,17 @@ pub fn collapse(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
 }
 
 impl Collapse<'_> {
+    #[inline(always)]
     fn decision(&self, node: usize, i: usize) -> Decision {
         Decision::unpack((self.decisions[node].load(Relaxed) >> (8 * i)) as u8)
     }
 
+    #[inline(always)]
     fn prims(&self, node: usize) -> usize {
         self.counts[node].load(Relaxed) as u32 as usize
     }
 
+    #[inline(always)]
     fn below(&self, node: usize) -> usize {
         (self.counts[node].load(Relaxed) >> 32) as usize
     }
@@ -251,8 +274,29 @@ impl Collapse<'_> {
     }
 
     /// [`Self::cost`] on one thread, children before parents, first
-    /// children first.
+    /// children first, in the build for AVX2 and FMA where the CPU has
+    /// them (the same arithmetic: nothing here is fused).
     fn cost_serial(&self, root: usize) -> Costs {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is set only where the CPU has AVX2 and FMA.
+            return unsafe { self.cost_serial_avx2(root) };
+        }
+        self.cost_serial_impl(root)
+    }
+
+    /// [`Self::cost_serial`] built for AVX2 and FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn cost_serial_avx2(&self, root: usize) -> Costs {
+        self.cost_serial_impl(root)
+    }
+
+    #[inline(always)]
+    fn cost_serial_impl(&self, root: usize) -> Costs {
         // `(node, false)` asks for a node's children, `(node, true)` for
         // the node once their costs are on `done`.
         let mut todo = vec![(root, false)];
@@ -285,6 +329,7 @@ impl Collapse<'_> {
     }
 
     /// The costs of binary leaf `node`, recorded.
+    #[inline(always)]
     fn leaf(&self, node: usize) -> Costs {
         let b = &self.bvh2.nodes[node];
         assert_eq!(
@@ -300,17 +345,17 @@ impl Collapse<'_> {
         self.counts[node].store(1, Relaxed);
         Costs {
             cost: [b.aabb().half_area() * b.prim_count as f32 * PRIM_COST; 7],
-            below: [0; 7],
+            held: [0; 7],
             prims: 1,
         }
     }
 
     /// The costs of inner binary node `node` from its children's `cl` and
     /// `cr`, recorded.
+    #[inline(always)]
     fn combine(&self, node: usize, cl: &Costs, cr: &Costs) -> Costs {
         let b = &self.bvh2.nodes[node];
         let half_area = b.aabb().half_area();
-        let (l, r) = (b.first_index as usize, b.first_index as usize + 1);
         let prims = cl.prims + cr.prims;
         let mut cost = [0.0; 7];
         let mut decisions = [Decision {
@@ -366,47 +411,59 @@ impl Collapse<'_> {
             };
         }
 
-        // The wide nodes below each choice's children: a child that hands
-        // its slots on counts what its own children hold; one that stays
-        // counts itself and its subtree if it is a wide node.
-        let held = |c: &Costs, child: usize, slots: u8| -> u32 {
-            if self.decision(child, slots as usize).kind == Kind::Distribute {
-                c.below[slots as usize]
-            } else if self.decision(child, 0).kind == Kind::Internal {
-                1 + c.below[0]
-            } else {
-                0
-            }
-        };
-        let below = decisions.map(|d| held(cl, l, d.left) + held(cr, r, d.right));
-        self.decisions[node].store(
-            u64::from_ne_bytes(std::array::from_fn(|i| {
-                decisions.get(i).map_or(0, |d| d.pack())
-            })),
-            Relaxed,
-        );
+        // The wide nodes below each choice's children, from what each
+        // child holds with the slots the choice gives it (carried up with
+        // the costs rather than read back from the decision table: a tenth
+        // of the pass).
+        let below = decisions.map(|d| cl.held[d.left as usize] + cr.held[d.right as usize]);
+        let held = std::array::from_fn(|i| match (decisions[i].kind, kind) {
+            (Kind::Distribute, _) => below[i],
+            (_, Kind::Internal) => 1 + below[0],
+            _ => 0,
+        });
+        let decisions = u64::from_ne_bytes(std::array::from_fn(|i| {
+            decisions.get(i).map_or(0, |d| d.pack())
+        }));
+        self.decisions[node].store(decisions, Relaxed);
         self.counts[node].store(prims as u64 | (below[0] as u64) << 32, Relaxed);
-        Costs { cost, below, prims }
+        Costs { cost, held, prims }
     }
 
     /// The children, at most eight, of the wide node made of binary node
-    /// `node` when it spends `i + 1` slots, in obvhs' order.
-    fn children(&self, node: usize, i: usize, out: &mut [u32; 8], count: &mut usize) {
+    /// `node`, in obvhs' order (its subtree's first children first), into
+    /// `out`; returns how many. Each child's node is prefetched as it is
+    /// found, for [`Self::ordered_children`]'s centroids (which waited on
+    /// them one by one, a fifth of the layout pass).
+    #[inline(always)]
+    fn children(&self, node: usize, out: &mut [u32; 8]) -> usize {
         let b = &self.bvh2.nodes[node];
         if b.is_leaf() {
-            out[*count] = node as u32;
-            *count += 1;
-            return;
+            out[0] = node as u32;
+            return 1;
         }
-        let d = self.decision(node, i);
-        for (child, slots) in [(b.first_index, d.left), (b.first_index + 1, d.right)] {
-            if self.decision(child as usize, slots as usize).kind == Kind::Distribute {
-                self.children(child as usize, slots as usize, out, count);
+        // Binary nodes and the slots they spend, still to expand, the next
+        // on top: each stands for one child at least, so eight suffice.
+        let mut todo = [(0u32, 0u8); 8];
+        let d = self.decision(node, 0);
+        todo[0] = (b.first_index + 1, d.right);
+        todo[1] = (b.first_index, d.left);
+        let (mut pending, mut count) = (2, 0);
+        while pending > 0 {
+            pending -= 1;
+            let (child, slots) = todo[pending];
+            let d = self.decision(child as usize, slots as usize);
+            if d.kind == Kind::Distribute {
+                let first = self.bvh2.nodes[child as usize].first_index;
+                todo[pending] = (first + 1, d.right);
+                todo[pending + 1] = (first, d.left);
+                pending += 2;
             } else {
-                out[*count] = child;
-                *count += 1;
+                prefetch(&self.bvh2.nodes[child as usize]);
+                out[count] = child;
+                count += 1;
             }
         }
+        count
     }
 
     /// The children of wide node `node`, each in the slot its centroid's
@@ -417,10 +474,10 @@ impl Collapse<'_> {
     /// made monotonic, `-0.0` as `+0.0` since the two compare equal, then
     /// the child and the slot), so a step is a minimum over the children's
     /// cheapest free slots, each kept up to date as slots fill.
+    #[inline(always)]
     fn ordered_children(&self, node: usize) -> [u32; 8] {
         let mut children = [EMPTY; 8];
-        let mut count = 0;
-        self.children(node, 0, &mut children, &mut count);
+        let count = self.children(node, &mut children);
         let p = self.bvh2.nodes[node].aabb().center();
         let mut key = [[u64::MAX; 8]; 8];
         for c in 0..count {
@@ -465,6 +522,7 @@ impl Collapse<'_> {
         ordered
     }
 
+    #[inline(always)]
     fn is_internal(&self, child: u32) -> bool {
         match self.decision(child as usize, 0).kind {
             Kind::Internal => true,
@@ -473,16 +531,25 @@ impl Collapse<'_> {
         }
     }
 
-    /// Appends the primitives of the binary subtree at `node` to `out` from
-    /// `*at`, left to right.
+    /// Appends the primitives of the binary subtree at `node` (at most
+    /// three) to `out` from `*at`, left to right.
+    #[inline(always)]
     fn leaf_primitives(&self, node: usize, out: &mut [u32], at: &mut usize) {
-        let b = &self.bvh2.nodes[node];
-        if b.is_leaf() {
-            out[*at] = self.bvh2.primitive_indices[b.first_index as usize];
-            *at += 1;
-        } else {
-            self.leaf_primitives(b.first_index as usize, out, at);
-            self.leaf_primitives(b.first_index as usize + 1, out, at);
+        // Subtrees still to visit, the next on top: one primitive each at
+        // least, so three suffice.
+        let mut todo = [node as u32; 3];
+        let mut pending = 1;
+        while pending > 0 {
+            pending -= 1;
+            let b = &self.bvh2.nodes[todo[pending] as usize];
+            if b.is_leaf() {
+                out[*at] = self.bvh2.primitive_indices[b.first_index as usize];
+                *at += 1;
+            } else {
+                todo[pending] = b.first_index + 1;
+                todo[pending + 1] = b.first_index;
+                pending += 2;
+            }
         }
     }
 
@@ -495,15 +562,42 @@ impl Collapse<'_> {
             self.layout_node(job, &mut jobs);
             jobs.into_par_iter().for_each(|j| self.layout(j, depth + 1));
         } else {
-            let mut jobs = vec![job];
-            while let Some(j) = jobs.pop() {
-                self.layout_node(j, &mut jobs);
-            }
+            self.layout_serial(job);
+        }
+    }
+
+    /// Lays out the subtree of `job`'s node on one thread, in the build for
+    /// AVX2 and FMA where the CPU has them.
+    fn layout_serial(&self, job: Job<'_>) {
+        #[cfg(target_arch = "x86_64")]
+        if self.simd {
+            // SAFETY: `simd` is set only where the CPU has AVX2 and FMA.
+            return unsafe { self.layout_serial_avx2(job) };
+        }
+        self.layout_serial_impl(job)
+    }
+
+    /// [`Self::layout_serial`] built for AVX2 and FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn layout_serial_avx2(&self, job: Job<'_>) {
+        self.layout_serial_impl(job)
+    }
+
+    #[inline(always)]
+    fn layout_serial_impl(&self, job: Job<'_>) {
+        let mut jobs = vec![job];
+        while let Some(j) = jobs.pop() {
+            self.layout_node(j, &mut jobs);
         }
     }
 
     /// Lays out `job`'s wide node, and adds a job for each of its inner
     /// children to `jobs`.
+    #[inline(always)]
     fn layout_node<'o>(&self, job: Job<'o>, jobs: &mut Vec<Job<'o>>) {
         let Job {
             node,

@@ -12,7 +12,7 @@
 
 /// Defines a kernel three times over one `#[inline(always)]` body `$imp`:
 /// `$name`, which runs the build for AVX2 and FMA where the CPU has them
-/// ([`simd_enabled`]) and the baseline build elsewhere; `$avx2`, that build
+/// ([`crate::geom::simd_enabled`]) and the baseline build elsewhere; `$avx2`, that build
 /// for AVX2 and FMA; and `$scalar`, the baseline build, whatever the CPU
 /// (public, so tests can hold the two builds to the same answers).
 macro_rules! dispatched {
@@ -25,7 +25,7 @@ macro_rules! dispatched {
         #[inline]
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
-            if $crate::render::trace::simd_enabled() {
+            if $crate::geom::simd_enabled() {
                 // SAFETY: the CPU has AVX2 and FMA (checked just above).
                 return unsafe { $avx2($($arg),*) };
             }
@@ -335,28 +335,6 @@ fn occludes_instance(scene: &RenderScene, inst: &Instance, o: Vec3A, d: Vec3A, t
         }
         _ => intersect_instance(scene, inst, o, d, t_max).is_some_and(|h| h.0 < t_max),
     }
-}
-
-/// Whether this CPU runs the AVX2 + FMA build of the kernels (detected
-/// once; `WAVETRACE_SIMD=scalar` forces the baseline build, for
-/// comparisons).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-pub fn simd_enabled() -> bool {
-    use std::sync::OnceLock;
-    static ENABLED: OnceLock<bool> = OnceLock::new();
-    *ENABLED.get_or_init(|| {
-        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
-            && std::is_x86_feature_detected!("avx2")
-            && std::is_x86_feature_detected!("fma")
-    })
-}
-
-/// Whether this CPU runs a SIMD build of the kernels: never off x86-64.
-#[cfg(not(target_arch = "x86_64"))]
-#[inline]
-pub fn simd_enabled() -> bool {
-    false
 }
 
 dispatched! {
