@@ -273,26 +273,35 @@ impl Collapse<'_> {
         self.combine(node, &cl, &cr)
     }
 
-    /// [`Self::cost`] on one thread, children before parents, first
-    /// children first, in the build for AVX2 and FMA where the CPU has
-    /// them (the same arithmetic: nothing here is fused).
-    fn cost_serial(&self, root: usize) -> Costs {
+    /// Runs `f` (with everything it inlines) in a build for AVX2 and FMA
+    /// where the CPU has them, and in the baseline build elsewhere: the
+    /// same arithmetic, since nothing here is fused.
+    #[inline(always)]
+    fn in_build<R>(&self, f: impl FnOnce() -> R) -> R {
+        /// `f` built for AVX2 and FMA.
+        ///
+        /// # Safety
+        /// The CPU must support AVX2 and FMA.
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
         #[cfg(target_arch = "x86_64")]
         if self.simd {
             // SAFETY: `simd` is set only where the CPU has AVX2 and FMA.
-            return unsafe { self.cost_serial_avx2(root) };
+            return unsafe { avx2(f) };
         }
-        self.cost_serial_impl(root)
+        f()
     }
 
-    /// [`Self::cost_serial`] built for AVX2 and FMA.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn cost_serial_avx2(&self, root: usize) -> Costs {
-        self.cost_serial_impl(root)
+    /// [`Self::cost`] on one thread, children before parents, first
+    /// children first.
+    fn cost_serial(&self, root: usize) -> Costs {
+        self.in_build(
+            #[inline(always)]
+            || self.cost_serial_impl(root),
+        )
     }
 
     #[inline(always)]
@@ -415,7 +424,10 @@ impl Collapse<'_> {
         // child holds with the slots the choice gives it (carried up with
         // the costs rather than read back from the decision table: a tenth
         // of the pass).
-        let below = decisions.map(|d| cl.held[d.left as usize] + cr.held[d.right as usize]);
+        let mut below = [0; 7];
+        for (b, d) in below.iter_mut().zip(&decisions) {
+            *b = cl.held[d.left as usize] + cr.held[d.right as usize];
+        }
         let held = std::array::from_fn(|i| match (decisions[i].kind, kind) {
             (Kind::Distribute, _) => below[i],
             (_, Kind::Internal) => 1 + below[0],
@@ -566,25 +578,12 @@ impl Collapse<'_> {
         }
     }
 
-    /// Lays out the subtree of `job`'s node on one thread, in the build for
-    /// AVX2 and FMA where the CPU has them.
+    /// Lays out the subtree of `job`'s node on one thread.
     fn layout_serial(&self, job: Job<'_>) {
-        #[cfg(target_arch = "x86_64")]
-        if self.simd {
-            // SAFETY: `simd` is set only where the CPU has AVX2 and FMA.
-            return unsafe { self.layout_serial_avx2(job) };
-        }
-        self.layout_serial_impl(job)
-    }
-
-    /// [`Self::layout_serial`] built for AVX2 and FMA.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn layout_serial_avx2(&self, job: Job<'_>) {
-        self.layout_serial_impl(job)
+        self.in_build(
+            #[inline(always)]
+            || self.layout_serial_impl(job),
+        )
     }
 
     #[inline(always)]
