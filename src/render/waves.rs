@@ -189,7 +189,23 @@ impl<'a> Stages<'a> {
     }
 
     fn intersect(&mut self, wave: &Wave, hits: &mut HitBatch, stacks: &mut PacketStacks) {
-        hits.clear();
+        // Every ray gets its hit, in order, written by index into slices
+        // (five pushes a hit were a tenth of the stage's samples).
+        hits.resize(wave.len());
+        let HitBatch {
+            t,
+            instance,
+            prim,
+            u,
+            v,
+        } = hits;
+        let (t, instance, prim, u, v) = (
+            &mut t[..],
+            &mut instance[..],
+            &mut prim[..],
+            &mut u[..],
+            &mut v[..],
+        );
         for &kind in &wave.paths.kind {
             match kind {
                 RayKind::Camera => self.stats.camera_rays += 1,
@@ -203,12 +219,12 @@ impl<'a> Stages<'a> {
             0..wave.len(),
             stacks,
             #[inline(always)]
-            |_, h| {
-                hits.t.push(h.t);
-                hits.instance.push(h.instance);
-                hits.prim.push(h.prim);
-                hits.u.push(h.u);
-                hits.v.push(h.v);
+            |i, h| {
+                t[i] = h.t;
+                instance[i] = h.instance;
+                prim[i] = h.prim;
+                u[i] = h.u;
+                v[i] = h.v;
             },
         );
     }
