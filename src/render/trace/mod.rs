@@ -12,9 +12,10 @@
 
 /// Defines a kernel three times over one `#[inline(always)]` body `$imp`:
 /// `$name`, which runs the build for AVX2 and FMA where the CPU has them
-/// ([`crate::geom::simd_enabled`]) and the baseline build elsewhere; `$avx2`, that build
-/// for AVX2 and FMA; and `$scalar`, the baseline build, whatever the CPU
-/// (public, so tests can hold the two builds to the same answers).
+/// ([`crate::geom::simd_enabled`]) and the baseline build elsewhere;
+/// `$avx2`, that build for AVX2 and FMA; and `$scalar`, the baseline build,
+/// whatever the CPU (public, so tests can hold the two builds to the same
+/// answers).
 macro_rules! dispatched {
     (
         $(#[$doc:meta])*
