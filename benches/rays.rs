@@ -16,6 +16,11 @@ use wavetrace::bench_rays::{Query, mesh_scene, read_rays, trace_all};
 use wavetrace::render::rays::RayBatch;
 use wavetrace::systems::run_frame_systems;
 
+/// The allocator the `wavetrace` binary installs, so the figures are what
+/// it gets.
+#[global_allocator]
+static ALLOC: wavetrace::alloc::HugePageAlloc = wavetrace::alloc::HugePageAlloc;
+
 fn data() -> Option<PathBuf> {
     let root = std::env::var_os("WAVETRACE_PERF")
         .map(PathBuf::from)

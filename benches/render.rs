@@ -9,6 +9,11 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use wavetrace::render::render_frame;
 use wavetrace::systems::run_frame_systems;
 
+/// The allocator the `wavetrace` binary installs, so the figures are what
+/// it gets.
+#[global_allocator]
+static ALLOC: wavetrace::alloc::HugePageAlloc = wavetrace::alloc::HugePageAlloc;
+
 fn frame(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/whitted.ron");
     let mut group = c.benchmark_group("whitted_640x480");

@@ -23,6 +23,11 @@ use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::build_blas;
 use wavetrace::systems::run_frame_systems;
 
+/// The allocator the `wavetrace` binary installs, so the figures are what
+/// it gets.
+#[global_allocator]
+static ALLOC: wavetrace::alloc::HugePageAlloc = wavetrace::alloc::HugePageAlloc;
+
 fn scene_path(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")

@@ -22,6 +22,7 @@
 //! | [`sequence`] | write | animations: frame paths, ranges, shards, the sequence loop |
 //! | [`sweep`] | measure | time against error over quality knobs |
 //! | [`budget`] | before rendering | a frame's memory, estimated and checked against what is available |
+//! | [`alloc`] | process | the allocator the binary installs: large blocks on transparent huge pages |
 //! | [`geom`], [`material`], [`light`], [`color`], [`settings`], [`error`] | shared leaves | intersection and robust offsets; materials and textures; punctual lights; sRGB; render settings; the error type |
 //!
 //! # Layering: dependencies point one way
@@ -60,6 +61,7 @@
 // values: the negation is deliberate, not a style slip.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod alloc;
 pub mod bench_rays;
 pub mod budget;
 pub mod color;

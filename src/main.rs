@@ -8,6 +8,11 @@ use std::time::Instant;
 
 mod args;
 
+/// Large blocks on transparent huge pages: the BVH build's fresh buffers
+/// fault a page in 512 times less often ([`wavetrace::alloc`]).
+#[global_allocator]
+static ALLOC: wavetrace::alloc::HugePageAlloc = wavetrace::alloc::HugePageAlloc;
+
 use clap::Parser;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 

@@ -46,7 +46,9 @@ const RULES: &[Rule] = &[
 ];
 
 /// The shared leaves: they import no layer.
-const LEAVES: &[&str] = &["geom", "material", "light", "color", "settings", "error"];
+const LEAVES: &[&str] = &[
+    "alloc", "geom", "material", "light", "color", "settings", "error",
+];
 
 /// Module path of a file under `src/`: `render/waves.rs` -> [render, waves].
 fn module_of(rel: &Path) -> Vec<String> {
