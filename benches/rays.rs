@@ -52,7 +52,7 @@ fn rays(c: &mut Criterion) {
         let run = all.len() / 64;
         for start in (0..8).map(|k| k * all.len() / 8) {
             for i in start..start + run {
-                batch.push(all.origin(i), all.direction(i), all.t_max[i]);
+                batch.push(all.origin(i), all.direction(i), all.t_max()[i]);
             }
         }
         group.throughput(Throughput::Elements(batch.len() as u64));

@@ -44,7 +44,7 @@ fn wave_kinds(c: &mut Criterion) {
     group.sample_size(20);
     let single = |batch: &RayBatch| {
         (0..batch.len())
-            .map(|i| intersect(&rs, batch.origin(i), batch.direction(i), batch.t_max[i]).t)
+            .map(|i| intersect(&rs, batch.origin(i), batch.direction(i), batch.t_max()[i]).t)
             .filter(|t| t.is_finite())
             .sum::<f32>()
     };
@@ -79,7 +79,14 @@ fn wave_kinds(c: &mut Criterion) {
     group.bench_function("shadow_any_hit/single", |b| {
         b.iter(|| {
             (0..shadow.len())
-                .filter(|&i| occluded(&rs, shadow.origin(i), shadow.direction(i), shadow.t_max[i]))
+                .filter(|&i| {
+                    occluded(
+                        &rs,
+                        shadow.origin(i),
+                        shadow.direction(i),
+                        shadow.t_max()[i],
+                    )
+                })
                 .count()
         })
     });

@@ -22,22 +22,22 @@ pub struct CapturedRays {
 impl WaveObserver for CapturedRays {
     fn wave(&mut self, wave: &Wave) {
         for i in 0..wave.len() {
-            let dst = match wave.paths.kind[i] {
+            let dst = match wave.kind()[i] {
                 RayKind::Camera => &mut self.camera,
                 RayKind::Reflection => &mut self.reflection,
                 RayKind::Refraction => &mut self.refraction,
             };
             dst.push(
-                wave.rays.origin(i),
-                wave.rays.direction(i),
-                wave.rays.t_max[i],
+                wave.rays().origin(i),
+                wave.rays().direction(i),
+                wave.rays().t_max()[i],
             );
         }
     }
     fn shadows(&mut self, shadows: &ShadowBatch) {
-        let r = &shadows.rays;
+        let r = shadows.rays();
         for i in 0..r.len() {
-            self.shadow.push(r.origin(i), r.direction(i), r.t_max[i]);
+            self.shadow.push(r.origin(i), r.direction(i), r.t_max()[i]);
         }
     }
 }

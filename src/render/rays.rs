@@ -1,45 +1,66 @@
 //! Structure-of-arrays ray batches: what a wave is made of.
 //!
-//! Each batch is a set of columns, filled by `push` into capacity reserved
-//! once per worker, and emptied by `clear`: the wave loop allocates nothing
-//! once its buffers have grown to the tile's working set.
+//! A batch is a set of columns with one length. Its columns are storage
+//! that only grows, all of one batch to the same size, so that a `push`
+//! checks the room once for the whole batch and then writes each column
+//! at that index without a bounds check of its own (`put`'s safety
+//! contract); `clear` resets the length and touches no column. The columns
+//! are read through slices of the batch's length. The wave loop allocates
+//! nothing once its buffers have grown to the tile's working set.
+//!
+//! With a `Vec` push per column (thirteen capacity checks and length
+//! updates a secondary ray), a render of the classic scene (320x180, 9
+//! spp, 1 thread) took 1.372 G instructions under callgrind; with one
+//! room check it takes 1.317 G (4.0% fewer; glass_floor at 4 spp: 2.4%
+//! fewer). With bounds-checked writes instead of `put` it took 1.378 G,
+//! more than the pushes.
 
 use glam::{Vec3, Vec3A};
+
+/// The size a column grows to from `len` entries: at least double.
+#[inline]
+fn grown(len: usize) -> usize {
+    (2 * len).max(64)
+}
 
 /// The geometry of a set of rays.
 #[derive(Clone, Debug, Default)]
 pub struct RayBatch {
-    pub ox: Vec<f32>,
-    pub oy: Vec<f32>,
-    pub oz: Vec<f32>,
-    pub dx: Vec<f32>,
-    pub dy: Vec<f32>,
-    pub dz: Vec<f32>,
-    pub t_max: Vec<f32>,
+    len: usize,
+    ox: Vec<f32>,
+    oy: Vec<f32>,
+    oz: Vec<f32>,
+    dx: Vec<f32>,
+    dy: Vec<f32>,
+    dz: Vec<f32>,
+    t_max: Vec<f32>,
 }
 
 impl RayBatch {
     pub fn with_capacity(n: usize) -> Self {
-        let col = || Vec::with_capacity(n);
-        Self {
-            ox: col(),
-            oy: col(),
-            oz: col(),
-            dx: col(),
-            dy: col(),
-            dz: col(),
-            t_max: col(),
-        }
+        let mut batch = Self::default();
+        batch.grow_to(n);
+        batch
     }
     #[inline]
     pub fn len(&self) -> usize {
-        self.ox.len()
+        self.len
     }
     #[inline]
     pub fn is_empty(&self) -> bool {
-        self.ox.is_empty()
+        self.len == 0
     }
+    #[inline]
     pub fn clear(&mut self) {
+        self.len = 0;
+    }
+    /// Rays the columns hold room for.
+    #[inline(always)]
+    fn room(&self) -> usize {
+        self.ox.len()
+    }
+    /// Grows every column to `cap` entries.
+    fn grow_to(&mut self, cap: usize) {
         for c in [
             &mut self.ox,
             &mut self.oy,
@@ -49,111 +70,209 @@ impl RayBatch {
             &mut self.dz,
             &mut self.t_max,
         ] {
-            c.clear();
+            c.resize(cap, 0.0);
         }
     }
-    /// Always inlined: the shading stage, which spawns rays, left it out of
-    /// line, a call per ray (this and [`PathBatch::push`] inlined: 2.4%
-    /// fewer instructions in a render of the classic scene).
+    /// Writes ray `i`.
+    ///
+    /// # Safety
+    /// `i < self.room()`: every column is that long, since only `grow_to`
+    /// changes their length and it sizes them all alike.
+    #[inline(always)]
+    unsafe fn put(&mut self, i: usize, o: Vec3A, d: Vec3A, t_max: f32) {
+        debug_assert!(i < self.room());
+        // SAFETY: the caller's `i < room`, and every column is `room` long.
+        unsafe {
+            *self.ox.get_unchecked_mut(i) = o.x;
+            *self.oy.get_unchecked_mut(i) = o.y;
+            *self.oz.get_unchecked_mut(i) = o.z;
+            *self.dx.get_unchecked_mut(i) = d.x;
+            *self.dy.get_unchecked_mut(i) = d.y;
+            *self.dz.get_unchecked_mut(i) = d.z;
+            *self.t_max.get_unchecked_mut(i) = t_max;
+        }
+    }
+    /// Always inlined: the shading stage, which spawns rays, left pushes
+    /// out of line, a call per ray.
     #[inline(always)]
     pub fn push(&mut self, o: Vec3A, d: Vec3A, t_max: f32) {
-        self.ox.push(o.x);
-        self.oy.push(o.y);
-        self.oz.push(o.z);
-        self.dx.push(d.x);
-        self.dy.push(d.y);
-        self.dz.push(d.z);
-        self.t_max.push(t_max);
+        let i = self.len;
+        if i == self.room() {
+            self.grow_to(grown(i));
+        }
+        // SAFETY: `i < room`, grown just above where it was not.
+        unsafe { self.put(i, o, d, t_max) };
+        self.len = i + 1;
     }
     #[inline]
     pub fn origin(&self, i: usize) -> Vec3A {
+        debug_assert!(i < self.len);
         Vec3A::new(self.ox[i], self.oy[i], self.oz[i])
     }
     #[inline]
     pub fn direction(&self, i: usize) -> Vec3A {
+        debug_assert!(i < self.len);
         Vec3A::new(self.dx[i], self.dy[i], self.dz[i])
+    }
+    /// Each ray's far bound.
+    #[inline]
+    pub fn t_max(&self) -> &[f32] {
+        &self.t_max[..self.len]
     }
 }
 
 /// Which wave a ray belongs to, for statistics.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[repr(u8)]
 pub enum RayKind {
+    #[default]
     Camera = 0,
     Reflection = 1,
     Refraction = 2,
 }
 
-/// What a ray carries back to its pixel.
+/// What a ray carries back to its pixel: the columns of a [`Wave`] beside
+/// its rays, of the wave's length.
 #[derive(Clone, Debug, Default)]
-pub struct PathBatch {
+struct PathBatch {
     /// Pixel index within the tile.
-    pub pixel: Vec<u32>,
-    pub weight_r: Vec<f32>,
-    pub weight_g: Vec<f32>,
-    pub weight_b: Vec<f32>,
-    pub depth: Vec<u8>,
-    pub kind: Vec<RayKind>,
+    pixel: Vec<u32>,
+    weight_r: Vec<f32>,
+    weight_g: Vec<f32>,
+    weight_b: Vec<f32>,
+    depth: Vec<u8>,
+    kind: Vec<RayKind>,
 }
 
 impl PathBatch {
-    pub fn with_capacity(n: usize) -> Self {
-        Self {
-            pixel: Vec::with_capacity(n),
-            weight_r: Vec::with_capacity(n),
-            weight_g: Vec::with_capacity(n),
-            weight_b: Vec::with_capacity(n),
-            depth: Vec::with_capacity(n),
-            kind: Vec::with_capacity(n),
-        }
+    fn grow_to(&mut self, cap: usize) {
+        self.pixel.resize(cap, 0);
+        self.weight_r.resize(cap, 0.0);
+        self.weight_g.resize(cap, 0.0);
+        self.weight_b.resize(cap, 0.0);
+        self.depth.resize(cap, 0);
+        self.kind.resize(cap, RayKind::Camera);
     }
-    pub fn clear(&mut self) {
-        self.pixel.clear();
-        self.weight_r.clear();
-        self.weight_g.clear();
-        self.weight_b.clear();
-        self.depth.clear();
-        self.kind.clear();
-    }
-    /// Always inlined, as [`RayBatch::push`].
+    /// Writes path `i`.
+    ///
+    /// # Safety
+    /// `i` is below the columns' length, which `grow_to` sets for all of
+    /// them alike (and to its wave's rays' room).
     #[inline(always)]
-    pub fn push(&mut self, pixel: u32, weight: Vec3, depth: u8, kind: RayKind) {
-        self.pixel.push(pixel);
-        self.weight_r.push(weight.x);
-        self.weight_g.push(weight.y);
-        self.weight_b.push(weight.z);
-        self.depth.push(depth);
-        self.kind.push(kind);
-    }
-    #[inline]
-    pub fn weight(&self, i: usize) -> Vec3 {
-        Vec3::new(self.weight_r[i], self.weight_g[i], self.weight_b[i])
+    unsafe fn put(&mut self, i: usize, pixel: u32, weight: Vec3, depth: u8, kind: RayKind) {
+        debug_assert!(i < self.pixel.len());
+        // SAFETY: the caller's `i` is below every column's length.
+        unsafe {
+            *self.pixel.get_unchecked_mut(i) = pixel;
+            *self.weight_r.get_unchecked_mut(i) = weight.x;
+            *self.weight_g.get_unchecked_mut(i) = weight.y;
+            *self.weight_b.get_unchecked_mut(i) = weight.z;
+            *self.depth.get_unchecked_mut(i) = depth;
+            *self.kind.get_unchecked_mut(i) = kind;
+        }
     }
 }
 
-/// A wave: rays and what they carry, index-aligned.
+/// A wave: rays and what they carry, index-aligned, of one length.
 #[derive(Clone, Debug, Default)]
 pub struct Wave {
-    pub rays: RayBatch,
-    pub paths: PathBatch,
+    rays: RayBatch,
+    paths: PathBatch,
 }
 
 impl Wave {
     pub fn with_capacity(n: usize) -> Self {
-        Self {
-            rays: RayBatch::with_capacity(n),
-            paths: PathBatch::with_capacity(n),
-        }
+        let mut wave = Self::default();
+        wave.grow_to(n);
+        wave
     }
+    #[inline]
     pub fn len(&self) -> usize {
-        self.rays.len()
+        self.rays.len
     }
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.rays.is_empty()
     }
+    #[inline]
     pub fn clear(&mut self) {
         self.rays.clear();
-        self.paths.clear();
+    }
+    fn grow_to(&mut self, cap: usize) {
+        self.rays.grow_to(cap);
+        self.paths.grow_to(cap);
+    }
+    /// Adds a ray and what it carries. Always inlined, as
+    /// [`RayBatch::push`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &mut self,
+        o: Vec3A,
+        d: Vec3A,
+        t_max: f32,
+        pixel: u32,
+        weight: Vec3,
+        depth: u8,
+        kind: RayKind,
+    ) {
+        let i = self.rays.len;
+        if i == self.rays.room() {
+            self.grow_to(grown(i));
+        }
+        // SAFETY: `i` is below the rays' room, grown just above where it
+        // was not, and `grow_to` sizes the paths' columns to the same.
+        unsafe {
+            self.rays.put(i, o, d, t_max);
+            self.paths.put(i, pixel, weight, depth, kind);
+        }
+        self.rays.len = i + 1;
+    }
+    /// Makes this the camera wave: one ray from the camera's origin (the
+    /// render space's) for each `(direction, pixel)`, unbounded, of
+    /// `weight` and depth 0.
+    pub fn camera(&mut self, rays: impl IntoIterator<Item = (Vec3A, u32)>, weight: Vec3) {
+        self.clear();
+        for (d, pixel) in rays {
+            self.push(
+                Vec3A::ZERO,
+                d,
+                f32::INFINITY,
+                pixel,
+                weight,
+                0,
+                RayKind::Camera,
+            );
+        }
+    }
+    /// The rays. Private, with the shadow batch's, so that rays are added
+    /// only with what they carry: every column of a batch has the same
+    /// room, which its `push` relies on.
+    #[inline]
+    pub fn rays(&self) -> &RayBatch {
+        &self.rays
+    }
+    /// Each ray's pixel index within the tile.
+    #[inline]
+    pub fn pixel(&self) -> &[u32] {
+        &self.paths.pixel[..self.len()]
+    }
+    /// Each ray's depth: 0 for a camera ray, one more per bounce.
+    #[inline]
+    pub fn depth(&self) -> &[u8] {
+        &self.paths.depth[..self.len()]
+    }
+    /// Each ray's kind.
+    #[inline]
+    pub fn kind(&self) -> &[RayKind] {
+        &self.paths.kind[..self.len()]
+    }
+    /// Ray `i`'s weight.
+    #[inline]
+    pub fn weight(&self, i: usize) -> Vec3 {
+        debug_assert!(i < self.len());
+        let p = &self.paths;
+        Vec3::new(p.weight_r[i], p.weight_g[i], p.weight_b[i])
     }
 }
 
@@ -193,22 +312,136 @@ impl HitBatch {
 /// Shadow rays: an unoccluded one adds its contribution to its pixel.
 #[derive(Clone, Debug, Default)]
 pub struct ShadowBatch {
-    pub rays: RayBatch,
-    pub contribution: Vec<Vec3>,
-    pub pixel: Vec<u32>,
+    rays: RayBatch,
+    contribution: Vec<Vec3>,
+    pixel: Vec<u32>,
 }
 
 impl ShadowBatch {
     pub fn with_capacity(n: usize) -> Self {
-        Self {
-            rays: RayBatch::with_capacity(n),
-            contribution: Vec::with_capacity(n),
-            pixel: Vec::with_capacity(n),
-        }
+        let mut batch = Self::default();
+        batch.grow_to(n);
+        batch
     }
+    #[inline]
     pub fn clear(&mut self) {
         self.rays.clear();
-        self.contribution.clear();
-        self.pixel.clear();
+    }
+    fn grow_to(&mut self, cap: usize) {
+        self.rays.grow_to(cap);
+        self.contribution.resize(cap, Vec3::ZERO);
+        self.pixel.resize(cap, 0);
+    }
+    /// Adds a shadow ray, what it brings and where. Always inlined, as
+    /// [`RayBatch::push`].
+    #[inline(always)]
+    pub fn push(&mut self, o: Vec3A, d: Vec3A, t_max: f32, contribution: Vec3, pixel: u32) {
+        let i = self.rays.len;
+        if i == self.rays.room() {
+            self.grow_to(grown(i));
+        }
+        debug_assert!(i < self.pixel.len() && i < self.contribution.len());
+        // SAFETY: `i` is below the rays' room, grown just above where it
+        // was not, and `grow_to` sizes the other two columns to the same.
+        unsafe {
+            self.rays.put(i, o, d, t_max);
+            *self.contribution.get_unchecked_mut(i) = contribution;
+            *self.pixel.get_unchecked_mut(i) = pixel;
+        }
+        self.rays.len = i + 1;
+    }
+    /// The rays.
+    #[inline]
+    pub fn rays(&self) -> &RayBatch {
+        &self.rays
+    }
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.rays.len
+    }
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.rays.is_empty()
+    }
+    /// What each ray brings to its pixel when unoccluded.
+    #[inline]
+    pub fn contribution(&self) -> &[Vec3] {
+        &self.contribution[..self.rays.len]
+    }
+    /// Each ray's pixel index within the tile.
+    #[inline]
+    pub fn pixel(&self) -> &[u32] {
+        &self.pixel[..self.rays.len]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A batch pushed past its room several times, cleared and refilled,
+    /// reads back every column as a `Vec` per column would.
+    #[test]
+    fn batches_read_back_what_was_pushed() {
+        let ray = |k: usize| {
+            let f = k as f32;
+            (
+                Vec3A::new(f, f + 0.25, -f),
+                Vec3A::new(1.0, f * 0.5, 2.0 - f),
+                f * 3.0 + 1.0,
+                k as u32 * 7,
+                Vec3::new(f, 2.0 * f, 0.5),
+                (k % 5) as u8,
+                [RayKind::Camera, RayKind::Reflection, RayKind::Refraction][k % 3],
+            )
+        };
+        let mut wave = Wave::with_capacity(3);
+        let mut shadows = ShadowBatch::default();
+        for round in 0..2 {
+            wave.clear();
+            shadows.clear();
+            let n = 200 + 50 * round;
+            for k in 0..n {
+                let (o, d, t, p, w, depth, kind) = ray(k);
+                wave.push(o, d, t, p, w, depth, kind);
+                shadows.push(d, o, t + 1.0, w * 2.0, p + 1);
+            }
+            assert_eq!((wave.len(), shadows.rays.len()), (n, n));
+            assert_eq!(wave.rays.t_max().len(), n);
+            assert_eq!(
+                (wave.pixel().len(), wave.depth().len(), wave.kind().len()),
+                (n, n, n)
+            );
+            assert_eq!(
+                (shadows.contribution().len(), shadows.pixel().len()),
+                (n, n)
+            );
+            for k in 0..n {
+                let (o, d, t, p, w, depth, kind) = ray(k);
+                assert_eq!(wave.rays.origin(k), o);
+                assert_eq!(wave.rays.direction(k), d);
+                assert_eq!(wave.rays.t_max()[k], t);
+                assert_eq!(wave.pixel()[k], p);
+                assert_eq!(wave.weight(k), w);
+                assert_eq!(wave.depth()[k], depth);
+                assert_eq!(wave.kind()[k], kind);
+                assert_eq!(shadows.rays.origin(k), d);
+                assert_eq!(shadows.rays.direction(k), o);
+                assert_eq!(shadows.rays.t_max()[k], t + 1.0);
+                assert_eq!(shadows.contribution()[k], w * 2.0);
+                assert_eq!(shadows.pixel()[k], p + 1);
+            }
+        }
+        // The camera wave: its shared columns, of its length.
+        let w = Vec3::splat(0.25);
+        wave.camera((0..5).map(|k| (Vec3A::new(k as f32, 1.0, 0.0), k)), w);
+        assert_eq!(wave.len(), 5);
+        for k in 0..5 {
+            assert_eq!(wave.rays.origin(k), Vec3A::ZERO);
+            assert_eq!(wave.rays.direction(k), Vec3A::new(k as f32, 1.0, 0.0));
+            assert_eq!(wave.rays.t_max()[k], f32::INFINITY);
+            assert_eq!((wave.pixel()[k], wave.depth()[k]), (k as u32, 0));
+            assert_eq!((wave.weight(k), wave.kind()[k]), (w, RayKind::Camera));
+        }
     }
 }

@@ -13,7 +13,7 @@
 //! a fixed order (wave by wave, ray by ray), so an image is bit-identical
 //! whatever the number of threads.
 
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
 
 use super::camera;
 use super::emitters::AreaScratch;
@@ -155,14 +155,13 @@ impl<'a> Stages<'a> {
         let inv_w = 1.0 / self.settings.width as f32;
         let inv_h = 1.0 / self.settings.height as f32;
         let sample_weight = Vec3::splat(weight);
-        ws.current.clear();
-        for (fx, fy, slot) in samples {
-            let d = camera::direction(&self.scene.camera, fx, fy, inv_w, inv_h);
-            ws.current.rays.push(Vec3A::ZERO, d, f32::INFINITY);
-            ws.current
-                .paths
-                .push(slot, sample_weight, 0, RayKind::Camera);
-        }
+        let camera = &self.scene.camera;
+        ws.current.camera(
+            samples
+                .into_iter()
+                .map(|(fx, fy, slot)| (camera::direction(camera, fx, fy, inv_w, inv_h), slot)),
+            sample_weight,
+        );
         while !ws.current.is_empty() {
             self.stats.waves += 1;
             let Workspace {
@@ -179,7 +178,7 @@ impl<'a> Stages<'a> {
             self.shade(current, hits, next, shadows, area_shadows, area);
             observer.shadows(shadows);
             self.shadow(shadows, stacks);
-            if !area_shadows.rays.is_empty() {
+            if !area_shadows.is_empty() {
                 observer.shadows(area_shadows);
                 self.area_shadow(area_shadows);
             }
@@ -206,7 +205,7 @@ impl<'a> Stages<'a> {
             &mut u[..],
             &mut v[..],
         );
-        for &kind in &wave.paths.kind {
+        for &kind in wave.kind() {
             match kind {
                 RayKind::Camera => self.stats.camera_rays += 1,
                 RayKind::Reflection => self.stats.reflection_rays += 1,
@@ -215,7 +214,7 @@ impl<'a> Stages<'a> {
         }
         intersect_batch(
             self.scene,
-            &wave.rays,
+            wave.rays(),
             0..wave.len(),
             stacks,
             #[inline(always)]
@@ -244,8 +243,8 @@ impl<'a> Stages<'a> {
         area_shadows.clear();
         let scene = self.scene;
         for i in 0..wave.len() {
-            let pixel = wave.paths.pixel[i];
-            let weight = wave.paths.weight(i);
+            let pixel = wave.pixel()[i];
+            let weight = wave.weight(i);
             if hits.instance[i] == NO_HIT {
                 self.out[pixel as usize] += weight * scene.background;
                 continue;
@@ -257,20 +256,18 @@ impl<'a> Stages<'a> {
                 u: hits.u[i],
                 v: hits.v[i],
             };
-            let d = wave.rays.direction(i);
-            let s = surface(scene, wave.rays.origin(i), d, &hit);
+            let d = wave.rays().direction(i);
+            let s = surface(scene, wave.rays().origin(i), d, &hit);
             let shaded = shade(scene, d, &s, self.stats, area, |q| {
                 let batch = if q.area {
                     &mut *area_shadows
                 } else {
                     &mut *shadows
                 };
-                batch.rays.push(q.origin, q.dir, q.t_max);
-                batch.contribution.push(weight * q.contribution);
-                batch.pixel.push(pixel);
+                batch.push(q.origin, q.dir, q.t_max, weight * q.contribution, pixel);
             });
             self.out[pixel as usize] += weight * shaded.local;
-            let depth = wave.paths.depth[i];
+            let depth = wave.depth()[i];
             for (ray, kind) in [
                 (shaded.reflected, RayKind::Reflection),
                 (shaded.refracted, RayKind::Refraction),
@@ -278,15 +275,22 @@ impl<'a> Stages<'a> {
             ] {
                 let Some(ray) = ray else { continue };
                 if let Some(w) = self.rules.admit(&ray, depth as u32, weight, self.stats) {
-                    next.rays.push(ray.origin, ray.dir, f32::INFINITY);
-                    next.paths.push(pixel, w, depth + 1, kind);
+                    next.push(
+                        ray.origin,
+                        ray.dir,
+                        f32::INFINITY,
+                        pixel,
+                        w,
+                        depth + 1,
+                        kind,
+                    );
                 }
             }
         }
     }
 
     fn shadow(&mut self, shadows: &ShadowBatch, stacks: &mut PacketStacks) {
-        let rays = &shadows.rays;
+        let rays = shadows.rays();
         self.stats.shadow_rays += rays.len() as u64;
         if self.scene.transmissive_shadows {
             self.stats.shadow_occluded += self.attenuated(shadows);
@@ -303,7 +307,7 @@ impl<'a> Stages<'a> {
                 if blocked {
                     stats.shadow_occluded += 1;
                 } else {
-                    out[shadows.pixel[j] as usize] += shadows.contribution[j];
+                    out[shadows.pixel()[j] as usize] += shadows.contribution()[j];
                 }
             },
         );
@@ -311,21 +315,26 @@ impl<'a> Stages<'a> {
 
     /// The area-light shadow wave.
     fn area_shadow(&mut self, shadows: &ShadowBatch) {
-        self.stats.area_shadow_rays += shadows.rays.len() as u64;
+        self.stats.area_shadow_rays += shadows.len() as u64;
         self.stats.area_shadow_occluded += self.attenuated(shadows);
     }
 
     /// Adds each shadow ray's contribution times its [`visibility`];
     /// returns how many were blocked.
     fn attenuated(&mut self, shadows: &ShadowBatch) -> u64 {
-        let rays = &shadows.rays;
+        let rays = shadows.rays();
         let mut blocked = 0;
         for j in 0..rays.len() {
-            let v = visibility(self.scene, rays.origin(j), rays.direction(j), rays.t_max[j]);
+            let v = visibility(
+                self.scene,
+                rays.origin(j),
+                rays.direction(j),
+                rays.t_max()[j],
+            );
             if v == Vec3::ZERO {
                 blocked += 1;
             } else {
-                self.out[shadows.pixel[j] as usize] += shadows.contribution[j] * v;
+                self.out[shadows.pixel()[j] as usize] += shadows.contribution()[j] * v;
             }
         }
         blocked

@@ -662,7 +662,7 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
     for i in 0..n {
         let (o, d) = (rays.origin(first + i), rays.direction(first + i));
         if valid_ray(o, d) {
-            p.set(i, o, d, rays.t_max[first + i]);
+            p.set(i, o, d, rays.t_max()[first + i]);
             active |= 1 << i;
         }
     }
