@@ -190,8 +190,8 @@ fn real_gltf_meshes() {
 }
 
 /// 10,000 nested triangles: PLOC pairs each with the next larger one, so
-/// the binary tree is a chain 10,000 deep. The collapse walks it with
-/// explicit stacks, on workers with a 256 KiB stack (a recursion of the
+/// the binary tree is a chain 10,000 deep. The collapse walks it without
+/// recursion (level by level, and on an explicit stack), on workers with a 256 KiB stack (a recursion of the
 /// collapse's frame size would need megabytes).
 #[test]
 fn a_chain_ten_thousand_deep() {

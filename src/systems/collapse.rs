@@ -164,6 +164,22 @@ struct Costs {
     prims: u32,
 }
 
+/// A cost task's buffers: the subtree's nodes level by level, where each
+/// level starts in `order`, and the costs of two neighbouring levels. Kept
+/// by each thread from task to task (fresh ones, a task each, had the
+/// kernel zeroing their pages: 7% of the collapse).
+#[derive(Default)]
+struct CostScratch {
+    order: Vec<u32>,
+    levels: Vec<usize>,
+    below: Vec<Costs>,
+    here: Vec<Costs>,
+}
+
+thread_local! {
+    static COST_SCRATCH: std::cell::Cell<CostScratch> = std::cell::Cell::default();
+}
+
 /// The collapse's tables, one entry per binary node: the seven decisions
 /// (7 bytes of a `u64`), and the primitives and wide nodes under it. Each
 /// is written by the one task that owns its node's subtree and read only
@@ -261,8 +277,9 @@ impl Collapse<'_> {
 
     /// Fills the tables for the subtree at `node`, children first, and
     /// returns its costs and counts: forking over the top `cost_forks`
-    /// levels, then on an explicit stack, since a binary tree can be as
-    /// deep as it has leaves (10,000 nested triangles make one so).
+    /// levels, then level by level without recursion, since a binary tree
+    /// can be as deep as it has leaves (10,000 nested triangles make one
+    /// so).
     fn cost(&self, node: usize, depth: u32) -> Costs {
         let b = &self.bvh2.nodes[node];
         if b.is_leaf() || depth >= self.cost_forks {
@@ -295,8 +312,8 @@ impl Collapse<'_> {
         f()
     }
 
-    /// [`Self::cost`] on one thread, children before parents, first
-    /// children first.
+    /// [`Self::cost`] on one thread: the subtree's levels top down to list
+    /// them, then bottom up for the costs.
     fn cost_serial(&self, root: usize) -> Costs {
         self.in_build(
             #[inline(always)]
@@ -306,35 +323,64 @@ impl Collapse<'_> {
 
     #[inline(always)]
     fn cost_serial_impl(&self, root: usize) -> Costs {
-        // `(node, false)` asks for a node's children, `(node, true)` for
-        // the node once their costs are on `done`.
-        let mut todo = vec![(root, false)];
-        let mut done: Vec<Costs> = Vec::new();
-        while let Some((node, children_done)) = todo.pop() {
-            let b = &self.bvh2.nodes[node];
-            if b.is_leaf() {
-                done.push(self.leaf(node));
-            } else if children_done {
-                let cr = done.pop().expect("second child's costs");
-                let cl = done.pop().expect("first child's costs");
-                done.push(self.combine(node, &cl, &cr));
-            } else {
-                let (l, r) = (b.first_index as usize, b.first_index as usize + 1);
-                // The grandchildren, which the walk of the first child's
-                // subtree leaves time to fetch before the second's: a fifth
-                // of the pass.
-                for c in [l, r] {
-                    let child = &self.bvh2.nodes[c];
-                    if !child.is_leaf() {
-                        let g = child.first_index as usize;
-                        prefetch(&self.bvh2.nodes[g]);
-                        prefetch(&self.bvh2.nodes[g + 1]);
-                    }
+        /// How far ahead in a level its nodes are prefetched.
+        const AHEAD: usize = 32;
+        let nodes = &self.bvh2.nodes;
+        let mut scratch = COST_SCRATCH.take();
+        let CostScratch {
+            order,
+            levels,
+            below,
+            here,
+        } = &mut scratch;
+        // The subtree's nodes level by level, each level's in its parents'
+        // order, first children first. A level's nodes are all known before
+        // any of them is read, so their loads overlap; a depth-first walk
+        // waits on each node to find its children (a quarter of the pass).
+        order.clear();
+        order.push(root as u32);
+        levels.clear();
+        levels.push(0);
+        let mut start = 0;
+        while start < order.len() {
+            let end = order.len();
+            levels.push(end);
+            for p in start..end {
+                if let Some(&ahead) = order.get(p + AHEAD) {
+                    prefetch(&nodes[ahead as usize]);
                 }
-                todo.extend([(node, true), (r, false), (l, false)]);
+                let b = &nodes[order[p] as usize];
+                if !b.is_leaf() {
+                    order.extend([b.first_index, b.first_index + 1]);
+                }
             }
+            start = end;
         }
-        done.pop().expect("the root's costs")
+        // Then the levels bottom up: a level's inner nodes take their
+        // children's costs from the level below in order, two each.
+        below.clear();
+        for level in levels.windows(2).rev() {
+            here.clear();
+            let mut next = below.iter();
+            let level = &order[level[0]..level[1]];
+            for (p, &node) in level.iter().enumerate() {
+                if let Some(&ahead) = level.get(p + AHEAD) {
+                    prefetch(&nodes[ahead as usize]);
+                }
+                let node = node as usize;
+                if nodes[node].is_leaf() {
+                    here.push(self.leaf(node));
+                } else {
+                    let cl = next.next().expect("first child's costs");
+                    let cr = next.next().expect("second child's costs");
+                    here.push(self.combine(node, cl, cr));
+                }
+            }
+            std::mem::swap(below, here);
+        }
+        let root = below.pop().expect("the root's costs");
+        COST_SCRATCH.set(scratch);
+        root
     }
 
     /// The costs of binary leaf `node`, recorded.
