@@ -11,9 +11,10 @@
 //! With a `Vec` push per column (thirteen capacity checks and length
 //! updates a secondary ray), a render of the classic scene (320x180, 9
 //! spp, 1 thread) took 1.372 G instructions under callgrind; with one
-//! room check it takes 1.317 G (4.0% fewer; glass_floor at 4 spp: 2.4%
-//! fewer). With bounds-checked writes instead of `put` it took 1.378 G,
-//! more than the pushes.
+//! room check it takes 1.319 G (3.8% fewer; glass_floor at 4 spp: 2.3%
+//! fewer), 0.2% of it the reads' checks against the batch's length. With
+//! bounds-checked writes instead of `put` it took 1.378 G, more than the
+//! pushes.
 
 use glam::{Vec3, Vec3A};
 
@@ -104,14 +105,17 @@ impl RayBatch {
         unsafe { self.put(i, o, d, t_max) };
         self.len = i + 1;
     }
+    /// Ray `i`'s origin; panics past the batch's length, as a `Vec` would
+    /// (the columns' room beyond it holds stale rays).
     #[inline]
     pub fn origin(&self, i: usize) -> Vec3A {
-        debug_assert!(i < self.len);
+        assert!(i < self.len, "ray {i} of a batch of {}", self.len);
         Vec3A::new(self.ox[i], self.oy[i], self.oz[i])
     }
+    /// Ray `i`'s direction; panics past the batch's length.
     #[inline]
     pub fn direction(&self, i: usize) -> Vec3A {
-        debug_assert!(i < self.len);
+        assert!(i < self.len, "ray {i} of a batch of {}", self.len);
         Vec3A::new(self.dx[i], self.dy[i], self.dz[i])
     }
     /// Each ray's far bound.
@@ -267,10 +271,10 @@ impl Wave {
     pub fn kind(&self) -> &[RayKind] {
         &self.paths.kind[..self.len()]
     }
-    /// Ray `i`'s weight.
+    /// Ray `i`'s weight; panics past the wave's length.
     #[inline]
     pub fn weight(&self, i: usize) -> Vec3 {
-        debug_assert!(i < self.len());
+        assert!(i < self.len(), "ray {i} of a wave of {}", self.len());
         let p = &self.paths;
         Vec3::new(p.weight_r[i], p.weight_g[i], p.weight_b[i])
     }
@@ -378,6 +382,17 @@ impl ShadowBatch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A cleared batch keeps its rays' storage, and reading one of them
+    /// panics as reading past a `Vec` would.
+    #[test]
+    #[should_panic(expected = "ray 0 of a batch of 0")]
+    fn a_cleared_batch_reads_no_stale_ray() {
+        let mut rays = RayBatch::default();
+        rays.push(Vec3A::ONE, Vec3A::X, 1.0);
+        rays.clear();
+        rays.origin(0);
+    }
 
     /// A batch pushed past its room several times, cleared and refilled,
     /// reads back every column as a `Vec` per column would.
