@@ -164,22 +164,6 @@ struct Costs {
     prims: u32,
 }
 
-/// A cost task's buffers: the subtree's nodes level by level, where each
-/// level starts in `order`, and the costs of two neighbouring levels. Kept
-/// by each thread from task to task (fresh ones, a task each, had the
-/// kernel zeroing their pages: 7% of the collapse).
-#[derive(Default)]
-struct CostScratch {
-    order: Vec<u32>,
-    levels: Vec<usize>,
-    below: Vec<Costs>,
-    here: Vec<Costs>,
-}
-
-thread_local! {
-    static COST_SCRATCH: std::cell::Cell<CostScratch> = std::cell::Cell::default();
-}
-
 /// The collapse's tables, one entry per binary node: the seven decisions
 /// (7 bytes of a `u64`), and the primitives and wide nodes under it. Each
 /// is written by the one task that owns its node's subtree and read only
@@ -326,21 +310,13 @@ impl Collapse<'_> {
         /// How far ahead in a level its nodes are prefetched.
         const AHEAD: usize = 32;
         let nodes = &self.bvh2.nodes;
-        let mut scratch = COST_SCRATCH.take();
-        let CostScratch {
-            order,
-            levels,
-            below,
-            here,
-        } = &mut scratch;
         // The subtree's nodes level by level, each level's in its parents'
         // order, first children first. A level's nodes are all known before
         // any of them is read, so their loads overlap; a depth-first walk
         // waits on each node to find its children (a quarter of the pass).
-        order.clear();
-        order.push(root as u32);
-        levels.clear();
-        levels.push(0);
+        let mut order = vec![root as u32];
+        // Where each level starts in `order`, and where the last ends.
+        let mut levels = vec![0];
         let mut start = 0;
         while start < order.len() {
             let end = order.len();
@@ -358,7 +334,8 @@ impl Collapse<'_> {
         }
         // Then the levels bottom up: a level's inner nodes take their
         // children's costs from the level below in order, two each.
-        below.clear();
+        let mut below: Vec<Costs> = Vec::new();
+        let mut here = Vec::new();
         for level in levels.windows(2).rev() {
             here.clear();
             let mut next = below.iter();
@@ -376,11 +353,9 @@ impl Collapse<'_> {
                     here.push(self.combine(node, cl, cr));
                 }
             }
-            std::mem::swap(below, here);
+            std::mem::swap(&mut below, &mut here);
         }
-        let root = below.pop().expect("the root's costs");
-        COST_SCRATCH.set(scratch);
-        root
+        below.pop().expect("the root's costs")
     }
 
     /// The costs of binary leaf `node`, recorded.
