@@ -42,20 +42,23 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
     let mut uv = [Vec2::ZERO; 2];
     let mut color = Vec3::ONE;
     let mut alpha = 1.0;
+    // The local normals; the shading one only where it differs from the
+    // geometric one (a mesh's vertex normals), since where they are equal
+    // the two come out of the transform and normalisation alike.
     let (pl, err_l, ngl, nsl) = match inst.shape {
         InstanceShape::Sphere { radius } => {
             let (ol, dl, tl) = local();
             let p = ol + tl * dl;
             // Re-project onto the sphere: the error is then a few ulps of |p|.
             let p = p * (radius / p.length());
-            (p, gamma(5) * p.abs(), p, p)
+            (p, gamma(5) * p.abs(), p, None)
         }
         InstanceShape::Quad { .. } | InstanceShape::Plane => {
             let (ol, dl, tl) = local();
             let mut p = ol + tl * dl;
             let err = gamma(5) * (ol.abs() + (tl * dl).abs());
             p.y = 0.0;
-            (p, Vec3A::new(err.x, 0.0, err.z), Vec3A::Y, Vec3A::Y)
+            (p, Vec3A::new(err.x, 0.0, err.z), Vec3A::Y, None)
         }
         InstanceShape::Mesh(m) => {
             let blas = &scene.meshes[m as usize];
@@ -75,30 +78,30 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
             if let Some(s) = &blas.slots {
                 slot = s[prim];
             }
-            let ns = match &blas.normals {
-                Some(normals) => {
-                    let [n0, n1, n2] = normals[hit.prim as usize];
-                    let n = b0 * n0 + b1 * n1 + b2 * n2;
-                    // Zero or NaN vertex normals fall back to the geometric one.
-                    if n.length_squared() > 0.0 && n.is_finite() {
-                        n
-                    } else {
-                        ng
-                    }
-                }
-                None => ng,
-            };
+            let ns = blas.normals.as_ref().and_then(|normals| {
+                let [n0, n1, n2] = normals[hit.prim as usize];
+                let n = b0 * n0 + b1 * n1 + b2 * n2;
+                // Zero or NaN vertex normals fall back to the geometric one.
+                (n.length_squared() > 0.0 && n.is_finite()).then_some(n)
+            });
             (p, err, ng, ns)
         }
     };
     let (p, p_err) = inst.to_world.point_with_error(pl, err_l);
     let ng = (inst.normal_to_world * ngl).normalize_or_zero();
-    let mut ns = (inst.normal_to_world * nsl).normalize_or_zero();
-    if ns == Vec3A::ZERO {
-        ns = ng;
-    } else if ns.dot(ng) < 0.0 {
-        ns = -ns;
-    }
+    let ns = match nsl {
+        None => ng,
+        Some(nsl) => {
+            let ns = (inst.normal_to_world * nsl).normalize_or_zero();
+            if ns == Vec3A::ZERO {
+                ng
+            } else if ns.dot(ng) < 0.0 {
+                -ns
+            } else {
+                ns
+            }
+        }
+    };
     Surface {
         p,
         p_err,
