@@ -268,13 +268,16 @@ impl<'a> Stages<'a> {
             });
             self.out[pixel as usize] += weight * shaded.local;
             let depth = wave.depth()[i];
+            // By reference: an array of the three rays themselves was
+            // copied out of `shaded` a hit at a time (0.3% of glass_floor's
+            // instructions).
             for (ray, kind) in [
-                (shaded.reflected, RayKind::Reflection),
-                (shaded.refracted, RayKind::Refraction),
-                (shaded.passed, RayKind::Refraction),
+                (&shaded.reflected, RayKind::Reflection),
+                (&shaded.refracted, RayKind::Refraction),
+                (&shaded.passed, RayKind::Refraction),
             ] {
                 let Some(ray) = ray else { continue };
-                if let Some(w) = self.rules.admit(&ray, depth as u32, weight, self.stats) {
+                if let Some(w) = self.rules.admit(ray, depth as u32, weight, self.stats) {
                     next.push(
                         ray.origin,
                         ray.dir,
