@@ -3,11 +3,12 @@
 //!
 //! Building a BVH over a million triangles allocates a few hundred
 //! megabytes of fresh buffers (obvhs' PLOC and reinsertion, the collapse,
-//! the reorders) and touches each page once. With 4 KiB pages, the page
-//! faults and their zeroing were about a fifth of PLOC's time on this
-//! machine. Advising the large blocks onto 2 MiB pages (`MADV_HUGEPAGE`),
-//! as Embree's `os_malloc` does for its build memory, makes the
-//! 940k-triangle build 1.2-1.3x faster (README, "BVH build").
+//! the reorders) and touches each page once. With 4 KiB pages, a profile
+//! put the page faults and their zeroing at about a fifth of PLOC's time.
+//! Advising the large blocks onto 2 MiB pages (`MADV_HUGEPAGE`), as
+//! Embree's `os_malloc` does for its build memory, made the 940k-triangle
+//! build 1.24x faster on one thread and 1.46x on two (README, "Ray
+//! throughput against Embree 4").
 //!
 //! The advice changes no byte a program sees: a block is allocated,
 //! zeroed and freed by the system allocator exactly as before, and only
