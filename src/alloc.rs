@@ -2,7 +2,7 @@
 //! onto transparent huge pages.
 //!
 //! Building a BVH over a million triangles allocates a few hundred
-//! megabytes of fresh buffers (obvhs' PLOC and reinsertion, the collapse,
+//! megabytes of fresh buffers (PLOC, obvhs' reinsertion, the collapse,
 //! the reorders) and touches each page once. With 4 KiB pages, a profile
 //! put the page faults and their zeroing at about a fifth of PLOC's time.
 //! Advising the large blocks onto 2 MiB pages (`MADV_HUGEPAGE`), as

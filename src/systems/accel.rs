@@ -166,10 +166,10 @@ fn transformed_bounds(local: Aabb, m: &DAffine3) -> Aabb {
 /// amount (at most 2^-16 of its extent, plus one ulp-scale step, per side),
 /// so no two boxes are equal.
 ///
-/// obvhs' PLOC pairs nodes with their cheapest neighbour and, between
-/// equal costs, always the rightmost one: among identical boxes almost no
-/// two nodes choose each other, each pass merges a handful, and the build
-/// is quadratic (16,384 coincident spheres: 9 s). Distinct boxes restore
+/// PLOC (obvhs', and [`super::ploc`] after it) pairs nodes with their
+/// cheapest neighbour and, between equal costs, always the rightmost one:
+/// among identical boxes almost no two nodes choose each other, each pass
+/// merges a handful, and the build is quadratic (16,384 coincident spheres: 9 s). Distinct boxes restore
 /// the usual pairing. Growing a box keeps it conservative, and scenes
 /// without duplicates are untouched. Used for the TLAS (instances) and, after
 /// a cheap hash check ([`duplicates_separated`]), for a mesh's triangles.

@@ -1,5 +1,5 @@
-//! The BVH build's last step, for [`super::accel`]: a binary BVH (obvhs'
-//! PLOC builder, then its reinsertion optimiser) collapsed to the
+//! The BVH build's last step, for [`super::accel`]: a binary BVH
+//! ([`super::ploc`], then obvhs' reinsertion optimiser) collapsed to the
 //! compressed eight-wide BVH that [`crate::render::scene::Bvh8`] decodes,
 //! on the rayon workers.
 //!
@@ -22,7 +22,6 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::node::CwBvhNode;
-use obvhs::ploc::PlocBuilder;
 use obvhs::splits::split_aabbs_preset;
 use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
@@ -37,8 +36,8 @@ pub fn build_bvh8<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> CwB
     collapse(&build_bvh2(primitives, params), params.max_prims_per_leaf)
 }
 
-/// The binary BVH the collapse starts from: obvhs' PLOC builder over
-/// `primitives` (one to a leaf), then its reinsertion optimiser.
+/// The binary BVH the collapse starts from: PLOC ([`super::ploc`]) over
+/// `primitives` (one to a leaf), then obvhs' reinsertion optimiser.
 pub fn build_bvh2<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> Bvh2 {
     binary(
         primitives,
@@ -56,10 +55,10 @@ fn binary<T: Boundable>(
     params: BvhBuildParams,
     spatial_splits: bool,
 ) -> Bvh2 {
-    let mut bvh2 = PlocBuilder::with_capacity(primitives.len()).build(
-        params.ploc_search_distance,
+    let mut bvh2 = super::ploc::build(
         primitives,
         indices,
+        params.ploc_search_distance,
         params.sort_precision,
         params.search_depth_threshold,
     );

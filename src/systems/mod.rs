@@ -19,6 +19,7 @@ pub mod collapse;
 pub mod extract;
 pub mod place;
 pub mod plan;
+pub mod ploc;
 pub mod transforms;
 
 use crate::render::scene::RenderScene;

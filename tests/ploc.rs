@@ -1,0 +1,264 @@
+//! The PLOC builder (`systems::ploc`) against obvhs' `PlocBuilder`, its
+//! arbiter: the same binary tree, node for node, on random soups at every
+//! scale, every preset's search distance and code width, meshes whose
+//! primitives share Morton codes, real glTF meshes, and 1, 2 and 3 worker
+//! threads, in the build for AVX2 and FMA and in the baseline build.
+//!
+//! Where codes are equal the builder keeps the primitives' input order,
+//! which obvhs' unstable sort does not promise. So the arbiter is obvhs'
+//! builder run on the primitives already put in Morton order by a stable
+//! sort (obvhs' sort then finds them in order and leaves them so); where
+//! all codes differ, it is also obvhs' builder on the primitives as given.
+
+mod common;
+
+use common::Rng;
+use glam::{DVec3, Vec3A};
+use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::ploc::morton::{morton_encode_u64_unorm, morton_encode_u128_unorm};
+use obvhs::ploc::{PlocBuilder, SortPrecision};
+use obvhs::triangle::Triangle;
+use wavetrace::settings::BvhQuality;
+use wavetrace::systems::accel::mesh_triangles;
+use wavetrace::systems::ploc;
+
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn assert_same(what: &str, got: &Bvh2, want: &Bvh2) {
+    assert_eq!(got.nodes.len(), want.nodes.len(), "{what}: node count");
+    let key = |b: &Bvh2, i: usize| {
+        let n = &b.nodes[i];
+        (*n.aabb(), n.prim_count, n.first_index)
+    };
+    if let Some(i) = (0..got.nodes.len()).find(|&i| key(got, i) != key(want, i)) {
+        panic!(
+            "{what}: node {i} of {} differs:\n got  {:?}\n want {:?}",
+            got.nodes.len(),
+            got.nodes[i],
+            want.nodes[i]
+        );
+    }
+    assert_eq!(got.max_depth, want.max_depth, "{what}: depth");
+    assert_eq!(
+        got.children_are_ordered_after_parents, want.children_are_ordered_after_parents,
+        "{what}"
+    );
+}
+
+/// The Morton code of each primitive's box centre, computed as obvhs
+/// computes it, as a u128 whatever the width.
+fn codes(prims: &[Triangle], precision: SortPrecision) -> Vec<u128> {
+    let mut bounds = Aabb::empty();
+    for p in prims {
+        bounds.extend(p.aabb().min);
+        bounds.extend(p.aabb().max);
+    }
+    let scale = 1.0 / bounds.diagonal().as_dvec3();
+    let offset = -bounds.min.as_dvec3() * scale;
+    prims
+        .iter()
+        .map(|p| {
+            let c: DVec3 = p.aabb().center().as_dvec3() * scale + offset;
+            match precision {
+                SortPrecision::U64 => morton_encode_u64_unorm(c) as u128,
+                SortPrecision::U128 => morton_encode_u128_unorm(c),
+            }
+        })
+        .collect()
+}
+
+fn obvhs(prims: &[Triangle], indices: Vec<u32>, p: BvhBuildParams) -> Bvh2 {
+    PlocBuilder::with_capacity(prims.len()).build(
+        p.ploc_search_distance,
+        prims,
+        indices,
+        p.sort_precision,
+        p.search_depth_threshold,
+    )
+}
+
+/// The tree of `prims` (built with `p`'s PLOC parameters) equals the
+/// arbiter's for every thread count, in the build the CPU runs and in the
+/// baseline build, and carries the given primitive indices.
+fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
+    // Indices other than the positions, so that a leaf naming its
+    // position rather than its index is caught.
+    let indices: Vec<u32> = (0..prims.len() as u32).map(|i| 3 * i + 1).collect();
+    let codes = codes(prims, p.sort_precision);
+    let mut order: Vec<usize> = (0..prims.len()).collect();
+    order.sort_by_key(|&i| codes[i]);
+    let sorted: Vec<Triangle> = order.iter().map(|&i| prims[i]).collect();
+    let want = obvhs(&sorted, order.iter().map(|&i| indices[i]).collect(), p);
+    let distinct = order.windows(2).all(|w| codes[w[0]] != codes[w[1]]);
+    if distinct {
+        let direct = obvhs(prims, indices.clone(), p);
+        assert_same(
+            &format!("{what}: the arbiter against obvhs"),
+            &want,
+            &direct,
+        );
+    }
+    let build = |baseline: bool| {
+        let f = if baseline {
+            ploc::build_baseline
+        } else {
+            ploc::build
+        };
+        f(
+            prims,
+            indices.clone(),
+            p.ploc_search_distance,
+            p.sort_precision,
+            p.search_depth_threshold,
+        )
+    };
+    for threads in [1, 2, 3] {
+        let got = on_threads(threads, || build(false));
+        assert_same(&format!("{what}, {threads} threads"), &got, &want);
+        assert_eq!(got.primitive_indices, indices, "{what}: primitive indices");
+    }
+    let got = on_threads(2, || build(true));
+    assert_same(&format!("{what}, baseline"), &got, &want);
+}
+
+fn v(p: DVec3) -> Vec3A {
+    Vec3A::new(p.x as f32, p.y as f32, p.z as f32)
+}
+
+/// `n` triangles of size about `size / 50` scattered through a cube of
+/// side `size` around `centre`.
+fn soup(rng: &mut Rng, n: usize, centre: f64, size: f64) -> Vec<Triangle> {
+    (0..n)
+        .map(|_| {
+            let c = DVec3::splat(centre) + rng.in_ball() * size;
+            let t = |rng: &mut Rng| v(c + rng.in_ball() * (size / 50.0));
+            Triangle {
+                v0: t(rng),
+                v1: t(rng),
+                v2: t(rng),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn random_soups_at_every_scale() {
+    let mut rng = Rng::new(17);
+    for n in [1, 2, 3, 4, 9, 17, 100, 3000, 40_000, 200_000] {
+        for (centre, size) in [(0.0, 1.0), (1e-5, 1e-6), (3e5, 1e5), (-2e9, 1e8)] {
+            let tris = soup(&mut rng, n, centre, size);
+            check(
+                &format!("{n} triangles at {centre} size {size}"),
+                &tris,
+                BvhBuildParams::medium_build(),
+            );
+        }
+    }
+}
+
+/// Every preset's search distance (1 to 32), depth of one-neighbour
+/// passes and code width (64 and 128 bits).
+#[test]
+fn every_preset() {
+    let mut rng = Rng::new(19);
+    let tris = soup(&mut rng, 30_000, 0.0, 10.0);
+    let mut grid = quads(40);
+    grid.extend(soup(&mut rng, 500, 20.0, 20.0));
+    for q in BvhQuality::ALL {
+        check(q.name(), &tris, q.params());
+        check(&format!("{}, quads", q.name()), &grid, q.params());
+    }
+}
+
+/// An `n` by `n` grid of unit quads in the plane y = 0, two triangles
+/// each: the two share a box, so every code is shared.
+fn quads(n: usize) -> Vec<Triangle> {
+    let mut tris = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let (x, z) = (i as f32, j as f32);
+            let p = |dx: f32, dz: f32| Vec3A::new(x + dx, 0.0, z + dz);
+            tris.push(Triangle {
+                v0: p(0.0, 0.0),
+                v1: p(1.0, 0.0),
+                v2: p(0.0, 1.0),
+            });
+            tris.push(Triangle {
+                v0: p(1.0, 0.0),
+                v1: p(1.0, 1.0),
+                v2: p(0.0, 1.0),
+            });
+        }
+    }
+    tris
+}
+
+#[test]
+fn shared_codes_and_degenerate_meshes() {
+    let p = BvhBuildParams::medium_build();
+    check("quads", &quads(150), p);
+    // Many copies of a few boxes, shuffled: long runs of one code, equal
+    // costs everywhere.
+    let mut rng = Rng::new(5);
+    let shapes = soup(&mut rng, 7, 0.0, 1.0);
+    let copies: Vec<Triangle> = (0..30_000).map(|_| shapes[rng.below(7)]).collect();
+    check("copies of seven triangles", &copies, p);
+    // Triangles collapsed to points and lines, and a fan around one vertex.
+    let slivers: Vec<Triangle> = (0..2000)
+        .map(|i| {
+            let a = v(rng.in_ball());
+            let b = if i % 2 == 0 { a } else { v(rng.in_ball()) };
+            Triangle {
+                v0: a,
+                v1: b,
+                v2: a,
+            }
+        })
+        .collect();
+    check("points and lines", &slivers, p);
+    let fan: Vec<Triangle> = (0..500)
+        .map(|i| {
+            let a = i as f32 * 0.0125;
+            Triangle {
+                v0: Vec3A::ZERO,
+                v1: Vec3A::new(a.cos(), a.sin(), 0.0),
+                v2: Vec3A::new((a + 0.0125).cos(), (a + 0.0125).sin(), 0.0),
+            }
+        })
+        .collect();
+    check("fan", &fan, p);
+    check("icosphere", &mesh_triangles(&common::icosphere(6)), p);
+}
+
+#[test]
+fn real_gltf_meshes() {
+    let Some(shared) = common::shared("the glTF PLOC test") else {
+        return;
+    };
+    for asset in [
+        "ToyCar/glTF/ToyCar.gltf",
+        "Suzanne/glTF/Suzanne.gltf",
+        "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
+    ] {
+        let path = shared.join("assets/gltf").join(asset);
+        let scene = wavetrace::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+        let mut meshes = 0;
+        for mesh in scene
+            .world
+            .query::<&wavetrace::scene::components::MeshGeometry>()
+            .iter()
+        {
+            check(asset, &mesh_triangles(mesh), BvhBuildParams::medium_build());
+            meshes += 1;
+        }
+        assert!(meshes > 0, "{asset}: no meshes");
+    }
+}
