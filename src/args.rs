@@ -52,6 +52,11 @@ pub struct BenchRaysArgs {
     /// Passes over the rays; the fastest is reported.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = parse_count)]
     pub passes: u32,
+    /// BVH builds, each from scratch: the first is reported, and with more
+    /// than one the median and fastest of the rest, as `embree.sh` times
+    /// Embree's builds (one to warm up, then the median of three: 4).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = parse_count)]
+    pub builds: u32,
     /// BVH build preset: fastest, very-fast, fast, medium, slow, very-slow
     /// (default: render's default).
     #[arg(long, value_parser = wavetrace::settings::BvhQuality::parse)]

@@ -10,7 +10,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use glam::{DAffine3, DVec3, Vec3A};
-use hecs::World;
+use hecs::{Entity, World};
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
@@ -22,6 +22,7 @@ use crate::scene::Scene;
 use crate::scene::components::{Camera, GlobalTransform, MaterialRef, Name, Shape, Transform};
 use crate::scene::meshfile::raw::{read_raw, read_words};
 use crate::settings::RenderSettings;
+use crate::systems::accel::BlasHandle;
 
 /// What is asked of each ray.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -123,11 +124,13 @@ pub fn trace_all(scene: &RenderScene, rays: &RayBatch, query: Query) -> u64 {
         .sum()
 }
 
-/// One measurement: the BVH build and the best of `passes` passes.
-#[derive(Clone, Copy, Debug)]
+/// One measurement: the BVH builds and the best of `passes` passes.
+#[derive(Clone, Debug)]
 pub struct RayBench {
     pub triangles: u32,
-    pub build: Duration,
+    /// Each build's time, the first (in a process that has not yet built
+    /// one: its memory fresh from the system) first.
+    pub builds: Vec<Duration>,
     pub rays: u64,
     pub hits: u64,
     pub best: Duration,
@@ -137,15 +140,33 @@ impl RayBench {
     pub fn mrays_per_second(&self) -> f64 {
         self.rays as f64 / self.best.as_secs_f64() / 1e6
     }
+
+    /// The median and the fastest of the builds after the first, as
+    /// `embree.sh` times Embree's (one build to warm up, then the median
+    /// of those that follow); `None` for a single build.
+    pub fn warm_builds(&self) -> Option<(Duration, Duration)> {
+        let mut warm = self.builds.get(1..).filter(|w| !w.is_empty())?.to_vec();
+        warm.sort();
+        Some((warm[warm.len() / 2], warm[0]))
+    }
 }
 
-/// Builds `scene`'s BVH (the frame systems) and traces `rays` `passes`
-/// times, keeping the fastest.
-pub fn run(scene: &mut Scene, rays: &RayBatch, query: Query, passes: u32) -> RayBench {
-    let start = Instant::now();
-    let systems = crate::systems::run_frame_systems(scene);
-    let build = start.elapsed();
-    let rs = systems.render;
+/// Builds `scene`'s BVH (the frame systems) `builds` times, each from
+/// scratch with the previous one freed, and traces `rays` `passes` times
+/// through the last, keeping the fastest pass.
+pub fn run(scene: &mut Scene, rays: &RayBatch, query: Query, passes: u32, builds: u32) -> RayBench {
+    let mut times = Vec::new();
+    let mut systems = None;
+    for _ in 0..builds.max(1) {
+        // The previous build is freed first, as Embree's scene is
+        // released before the next one is committed.
+        drop(systems.take());
+        forget_blases(&mut scene.world);
+        let start = Instant::now();
+        systems = Some(crate::systems::run_frame_systems(scene));
+        times.push(start.elapsed());
+    }
+    let rs = systems.expect("at least one build").render;
     let triangles = rs.meshes.iter().map(|m| m.triangles.len() as u32).sum();
     let mut best = Duration::MAX;
     let mut hits = 0;
@@ -156,9 +177,24 @@ pub fn run(scene: &mut Scene, rays: &RayBatch, query: Query, passes: u32) -> Ray
     }
     RayBench {
         triangles,
-        build,
+        builds: times,
         rays: rays.len() as u64,
         hits,
         best,
+    }
+}
+
+/// Drops the BLASes cached on the mesh entities, so that the next frame
+/// builds them again.
+fn forget_blases(world: &mut World) {
+    let cached: Vec<_> = world
+        .query_mut::<(Entity, &BlasHandle)>()
+        .into_iter()
+        .map(|(e, _)| e)
+        .collect();
+    for e in cached {
+        world
+            .remove_one::<BlasHandle>(e)
+            .expect("the entity was just queried");
     }
 }

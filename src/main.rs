@@ -322,16 +322,27 @@ fn bench_rays(args: BenchRaysArgs) -> Result<(), Error> {
     let rays = wavetrace::bench_rays::read_rays(&args.rays)?;
     let pool = thread_pool(args.threads)?;
     let threads = pool.current_num_threads();
-    let r = pool.install(|| wavetrace::bench_rays::run(&mut scene, &rays, args.query, args.passes));
+    let r = pool.install(|| {
+        wavetrace::bench_rays::run(&mut scene, &rays, args.query, args.passes, args.builds)
+    });
     let query = match args.query {
         wavetrace::bench_rays::Query::Closest => "closest",
         wavetrace::bench_rays::Query::Any => "any",
     };
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let warm = r.warm_builds().map_or(String::new(), |(median, best)| {
+        format!(
+            "; then median {:.1} ms, best {:.1} ms of {} more",
+            ms(median),
+            ms(best),
+            r.builds.len() - 1
+        )
+    });
     stdout(&format!(
-        "mesh {}: {} triangles; BVH build {:.1} ms ({threads} threads, {})\n{query}: {} rays, {} hits, {:.2} Mrays/s\n",
+        "mesh {}: {} triangles; BVH build {:.1} ms{warm} ({threads} threads, {})\n{query}: {} rays, {} hits, {:.2} Mrays/s\n",
         args.mesh.display(),
         r.triangles,
-        r.build.as_secs_f64() * 1e3,
+        ms(r.builds[0]),
         scene.settings.bvh_quality.name(),
         r.rays,
         r.hits,
