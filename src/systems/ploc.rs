@@ -348,31 +348,38 @@ fn for_each<I: Send>(nodes: usize, items: Vec<I>, f: impl Fn(I) + Sync + Send) {
 /// The pairing of obvhs' first passes: node `i` pairs with node `i - 1`
 /// where merging with it costs less than with node `i + 1`, and otherwise
 /// with node `i + 1`; the last node pairs with the one before.
-#[inline(always)]
 fn pair_with_next(cur: &Nodes, merge: &mut [i8], simd: bool) {
     let count = merge.len();
     let task = BLOCK * TASK_BLOCKS;
     let chunks: Vec<_> = merge.chunks_mut(task).enumerate().collect();
     for_each(count, chunks, |(c, out)| {
-        in_simd(simd, || {
-            let a = c * task;
-            let mut costs = [0.0f32; BLOCK + 1];
-            for (b, out) in out.chunks_mut(BLOCK).enumerate() {
-                let a = a + b * BLOCK;
-                // costs[t] is the cost of nodes a + t - 1 and a + t.
-                let len = out.len().min(count - 1 - a);
-                costs[0] = f32::INFINITY;
-                let (j, first) = if a == 0 { (0, 1) } else { (a - 1, 0) };
-                cost_row(cur, j, 1, &mut costs[first..len + 1]);
-                for t in 0..len {
-                    out[t] = if costs[t] < costs[t + 1] { -1 } else { 1 };
-                }
-                if len < out.len() {
-                    out[len] = -1;
-                }
-            }
-        })
+        in_simd(
+            simd,
+            #[inline(always)]
+            || pair_chunk(cur, count, c * task, out),
+        )
     });
+}
+
+/// [`pair_with_next`] for the nodes from `a` on that `out` covers, of
+/// `count`.
+#[inline(always)]
+fn pair_chunk(cur: &Nodes, count: usize, a: usize, out: &mut [i8]) {
+    let mut costs = [0.0f32; BLOCK + 1];
+    for (b, out) in out.chunks_mut(BLOCK).enumerate() {
+        let a = a + b * BLOCK;
+        // costs[t] is the cost of nodes a + t - 1 and a + t.
+        let len = out.len().min(count - 1 - a);
+        costs[0] = f32::INFINITY;
+        let (j, first) = if a == 0 { (0, 1) } else { (a - 1, 0) };
+        cost_row(cur, j, 1, &mut costs[first..len + 1]);
+        for t in 0..len {
+            out[t] = if costs[t] < costs[t + 1] { -1 } else { 1 };
+        }
+        if len < out.len() {
+            out[len] = -1;
+        }
+    }
 }
 
 /// The search of obvhs' later passes: `merge[i]` is the offset from node
@@ -380,58 +387,60 @@ fn pair_with_next(cur: &Nodes, merge: &mut [i8], simd: bool) {
 /// the furthest ahead of those that cost the same (obvhs scans them in
 /// order, keeping the last at most the cheapest yet); 0 where no cost
 /// compares (NaN boxes).
-#[inline(always)]
 fn search<const S: usize>(cur: &Nodes, merge: &mut [i8], simd: bool) {
     let count = merge.len();
     let task = BLOCK * TASK_BLOCKS;
     let chunks: Vec<_> = merge.chunks_mut(task).enumerate().collect();
     for_each(count, chunks, |(c, out)| {
-        in_simd(simd, || {
-            // rows[k - 1][r]: the cost of nodes a - S + r and a - S + r + k,
-            // NaN where either does not exist (NaN is never the cheapest).
-            let width = BLOCK + S;
-            let mut rows = vec![f32::NAN; S * width];
-            for (b, out) in out.chunks_mut(BLOCK).enumerate() {
-                let a = c * task + b * BLOCK;
-                let len = out.len();
-                for k in 1..=S {
-                    let row = &mut rows[(k - 1) * width..][..len + S];
-                    // Node a - S + r exists from r = S - a on; node
-                    // a - S + r + k exists below r = count - k + S - a.
-                    let r0 = S.saturating_sub(a);
-                    let r1 = (count + S).saturating_sub(a + k).clamp(r0, len + S);
-                    row[..r0].fill(f32::NAN);
-                    row[r1..].fill(f32::NAN);
-                    cost_row(cur, a + r0 - S, k, &mut row[r0..r1]);
-                }
-                for t0 in (0..len).step_by(8) {
-                    let mut best = [f32::INFINITY; 8];
-                    let mut offset = [0i32; 8];
-                    let mut take = |row: &[f32], k: i32| {
-                        for l in 0..8 {
-                            if row[l] <= best[l] {
-                                best[l] = row[l];
-                                offset[l] = k;
-                            }
-                        }
-                    };
-                    // The nodes behind, furthest first: node i - k is at
-                    // r = i - a + S - k of row k.
-                    for k in (1..=S).rev() {
-                        take(&rows[(k - 1) * width + t0 + S - k..][..8], -(k as i32));
-                    }
-                    // Then the nodes ahead, nearest first: node i + k is at
-                    // r = i - a + S of row k.
-                    for k in 1..=S {
-                        take(&rows[(k - 1) * width + t0 + S..][..8], k as i32);
-                    }
-                    for (l, o) in out[t0..].iter_mut().take(8).enumerate() {
-                        *o = offset[l] as i8;
-                    }
+        in_simd(
+            simd,
+            #[inline(always)]
+            || search_chunk::<S>(cur, count, c * task, out),
+        )
+    });
+}
+
+/// [`search`] for the nodes from `a` on that `out` covers, of `count`.
+#[inline(always)]
+fn search_chunk<const S: usize>(cur: &Nodes, count: usize, a: usize, out: &mut [i8]) {
+    // rows[k - 1][r]: the cost of nodes a - S + r and a - S + r + k, NaN
+    // where either does not exist (NaN is never the cheapest).
+    let width = BLOCK + S;
+    let mut rows = vec![f32::NAN; S * width];
+    for (b, out) in out.chunks_mut(BLOCK).enumerate() {
+        let a = a + b * BLOCK;
+        let len = out.len();
+        for k in 1..=S {
+            let row = &mut rows[(k - 1) * width..][..len + S];
+            // Node a - S + r exists from r = S - a on; node a - S + r + k
+            // exists below r = count - k + S - a.
+            let r0 = S.saturating_sub(a);
+            let r1 = (count + S).saturating_sub(a + k).clamp(r0, len + S);
+            row[..r0].fill(f32::NAN);
+            row[r1..].fill(f32::NAN);
+            cost_row(cur, a + r0 - S, k, &mut row[r0..r1]);
+        }
+        for t0 in (0..len).step_by(8) {
+            let mut best = [f32::INFINITY; 8];
+            let mut offset = [0i32; 8];
+            // The nodes behind, furthest first (node i - k is at
+            // r = i - a + S - k of row k), then the nodes ahead, nearest
+            // first (node i + k is at r = i - a + S of row k).
+            let behind = (1..=S).rev().map(|k| (t0 + S - k, -(k as i32), k));
+            let ahead = (1..=S).map(|k| (t0 + S, k as i32, k));
+            for (r, o, k) in behind.chain(ahead) {
+                let row: &[f32; 8] = rows[(k - 1) * width + r..][..8].try_into().unwrap();
+                for l in 0..8 {
+                    let better = row[l] <= best[l];
+                    best[l] = if better { row[l] } else { best[l] };
+                    offset[l] = if better { o } else { offset[l] };
                 }
             }
-        })
-    });
+            for (o, &off) in out[t0..].iter_mut().zip(&offset) {
+                *o = off as i8;
+            }
+        }
+    }
 }
 
 /// One pass's merges, as obvhs makes them: a node and the node it names
