@@ -262,3 +262,67 @@ fn real_gltf_meshes() {
         assert!(meshes > 0, "{asset}: no meshes");
     }
 }
+
+/// `build_unless_crowded` declines exactly where more than `max`
+/// primitives share a Morton code, and otherwise builds `build`'s tree.
+#[test]
+fn crowded_codes_are_reported() {
+    let p = BvhBuildParams::medium_build();
+    let mut rng = Rng::new(23);
+    let one = soup(&mut rng, 1, 0.0, 1.0)[0];
+    for copies in [63, 64, 65, 200] {
+        let mut tris = soup(&mut rng, 500, 0.0, 1.0);
+        for k in 0..copies {
+            // Spread through the soup, so the copies meet only in the sort.
+            let at = (k * 7) % (tris.len() + 1);
+            tris.insert(at, one);
+        }
+        let indices: Vec<u32> = (0..tris.len() as u32).collect();
+        let run = |max: usize| {
+            ploc::build_unless_crowded(
+                &tris,
+                indices.clone(),
+                p.ploc_search_distance,
+                p.sort_precision,
+                p.search_depth_threshold,
+                max,
+            )
+        };
+        let want = ploc::build(
+            &tris,
+            indices.clone(),
+            p.ploc_search_distance,
+            p.sort_precision,
+            p.search_depth_threshold,
+        );
+        for max in [63, 64] {
+            match run(max) {
+                Some(got) => {
+                    assert!(copies <= max, "{copies} copies built under {max}");
+                    assert_same(&format!("{copies} copies, at most {max}"), &got, &want);
+                }
+                None => assert!(copies > max, "{copies} copies refused under {max}"),
+            }
+        }
+    }
+    // Pairs of triangles sharing a box (and a code) everywhere: built.
+    let grid = quads(60);
+    let indices: Vec<u32> = (0..grid.len() as u32).collect();
+    let got = ploc::build_unless_crowded(
+        &grid,
+        indices.clone(),
+        p.ploc_search_distance,
+        p.sort_precision,
+        p.search_depth_threshold,
+        64,
+    )
+    .expect("pairs are not a crowd");
+    let want = ploc::build(
+        &grid,
+        indices,
+        p.ploc_search_distance,
+        p.sort_precision,
+        p.search_depth_threshold,
+    );
+    assert_same("quads", &got, &want);
+}

@@ -12,7 +12,7 @@ use obvhs::aabb::Aabb;
 use obvhs::triangle::Triangle;
 use rayon::prelude::*;
 
-use super::collapse::{build_bvh8, build_bvh8_from_tris};
+use super::collapse::{build_bvh8, build_bvh8_from_tris, build_bvh8_unless_crowded};
 use crate::render::scene::{Blas, Bvh8};
 use crate::scene::components::{GlobalTransform, MeshGeometry, Shape};
 
@@ -59,10 +59,19 @@ pub fn build_blas(mesh: &MeshGeometry, params: BvhBuildParams) -> Blas {
     let tris = mesh_triangles(mesh);
     // Exact duplicates (a mesh of copies of one triangle) make PLOC
     // quadratic; they are told apart as for instances, from the boxes. A
-    // mesh without them is built from its triangles as always.
-    let bvh = match duplicates_separated(&tris) {
-        Some(boxes) if !params.pre_split => build_bvh8(&boxes, params),
-        _ => build_bvh8_from_tris(&tris, params),
+    // box repeated more than MAX_REPEATS times makes as many primitives
+    // share a Morton code, which PLOC finds once it has sorted the codes;
+    // only then are the boxes checked. A mesh without them is built from
+    // its triangles as always.
+    let bvh = if params.pre_split {
+        build_bvh8_from_tris(&tris, params)
+    } else {
+        build_bvh8_unless_crowded(&tris, params, MAX_REPEATS).unwrap_or_else(|| {
+            match duplicates_separated(&tris) {
+                Some(boxes) => build_bvh8(&boxes, params),
+                None => build_bvh8(&tris, params),
+            }
+        })
     };
     let triangles = bvh
         .primitive_indices
@@ -198,24 +207,28 @@ fn separate_duplicates(boxes: &mut [Aabb]) {
     }
 }
 
-/// The triangles' boxes with exact duplicates grown apart
-/// ([`separate_duplicates`]), or `None` when no box repeats more than 64
-/// times. Pairs of equal boxes are common (a rectangle cut
-/// into two triangles) and harmless; what makes PLOC quadratic is a large
-/// group of them. The check counts one 64-bit hash per box into about two
-/// buckets per box (a few milliseconds for a million triangles); only a
-/// bucket of more than 64 goes on to sorting the hashes, and only a long
-/// run of equal hashes to the exact pass. Equal hashes share a bucket, so
-/// the counts pass no mesh the sort would have stopped.
+/// Repeats of one box below which a BLAS is built as it always was (a
+/// group of k equal boxes costs PLOC about k^2).
+const MAX_REPEATS: usize = 64;
+
 /// A box by its exact bits.
 fn box_key(b: &Aabb) -> [u32; 6] {
     [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits)
 }
 
+/// The triangles' boxes with exact duplicates grown apart
+/// ([`separate_duplicates`]), or `None` when no box repeats more than
+/// [`MAX_REPEATS`] times. Pairs of equal boxes are common (a rectangle cut
+/// into two triangles) and harmless; what makes PLOC quadratic is a large
+/// group of them. Asked only where PLOC found more than [`MAX_REPEATS`]
+/// triangles sharing a Morton code (every repeat of a box shares its
+/// code; a crowd of small distinct triangles can too). The check counts
+/// one 64-bit hash per box into about two buckets per box (a few
+/// milliseconds for a million triangles); only a bucket of more than
+/// [`MAX_REPEATS`] goes on to sorting the hashes, and only a long run of
+/// equal hashes to the exact pass. Equal hashes share a bucket, so the
+/// counts pass no mesh the sort would have stopped.
 fn duplicates_separated(tris: &[Triangle]) -> Option<Vec<Aabb>> {
-    /// Repeats of one box below which a BLAS is built as it always was
-    /// (a group of k equal boxes costs PLOC about k^2).
-    const MAX_REPEATS: usize = 64;
     use std::hash::{BuildHasher, Hasher};
     let key = box_key;
     let hasher = BuildHasherDefault::<FxHasher>::default();

@@ -47,6 +47,19 @@ pub fn build_bvh2<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> Bvh
     )
 }
 
+/// [`build_bvh8`], unless more than `max` primitives share a Morton code
+/// (as repeats of one box do: see `accel`'s duplicate check), which it
+/// reports with `None` before building.
+pub fn build_bvh8_unless_crowded<T: Boundable>(
+    primitives: &[T],
+    params: BvhBuildParams,
+    max: usize,
+) -> Option<CwBvh> {
+    let indices = (0..primitives.len() as u32).collect();
+    let bvh2 = binary_in(primitives, indices, params, false, Some(max))?;
+    Some(collapse(&bvh2, params.max_prims_per_leaf))
+}
+
 /// PLOC over `primitives`, whose `indices` name the input primitive each
 /// stands for, then reinsertion.
 fn binary<T: Boundable>(
@@ -55,16 +68,32 @@ fn binary<T: Boundable>(
     params: BvhBuildParams,
     spatial_splits: bool,
 ) -> Bvh2 {
-    let mut bvh2 = super::ploc::build(
-        primitives,
-        indices,
-        params.ploc_search_distance,
-        params.sort_precision,
-        params.search_depth_threshold,
+    binary_in(primitives, indices, params, spatial_splits, None).expect("no limit on shared codes")
+}
+
+/// [`binary`], unless more than `max` primitives share a Morton code.
+fn binary_in<T: Boundable>(
+    primitives: &[T],
+    indices: Vec<u32>,
+    params: BvhBuildParams,
+    spatial_splits: bool,
+    max: Option<usize>,
+) -> Option<Bvh2> {
+    let p = &params;
+    let (distance, precision, depth) = (
+        p.ploc_search_distance,
+        p.sort_precision,
+        p.search_depth_threshold,
     );
+    let mut bvh2 = match max {
+        Some(max) => {
+            super::ploc::build_unless_crowded(primitives, indices, distance, precision, depth, max)?
+        }
+        None => super::ploc::build(primitives, indices, distance, precision, depth),
+    };
     bvh2.uses_spatial_splits = spatial_splits;
     ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
-    bvh2
+    Some(bvh2)
 }
 
 /// Builds the eight-wide BVH of `triangles` as obvhs'

@@ -60,7 +60,22 @@ pub fn build<T: Boundable>(
     search_depth_threshold: usize,
 ) -> Bvh2 {
     let args = (primitives, indices, precision, search_depth_threshold);
-    build_in(args, distance, simd_enabled())
+    build_in(args, distance, None, simd_enabled()).expect("no limit on shared codes")
+}
+
+/// [`build`], unless more than `max` primitives share a Morton code (as
+/// repeats of one box do), which it reports with `None` once the codes are
+/// sorted, before building anything.
+pub fn build_unless_crowded<T: Boundable>(
+    primitives: &[T],
+    indices: Vec<u32>,
+    distance: PlocSearchDistance,
+    precision: SortPrecision,
+    search_depth_threshold: usize,
+    max: usize,
+) -> Option<Bvh2> {
+    let args = (primitives, indices, precision, search_depth_threshold);
+    build_in(args, distance, Some(max), simd_enabled())
 }
 
 /// [`build`] in the baseline build, whatever the CPU (public, so tests
@@ -73,11 +88,16 @@ pub fn build_baseline<T: Boundable>(
     search_depth_threshold: usize,
 ) -> Bvh2 {
     let args = (primitives, indices, precision, search_depth_threshold);
-    build_in(args, distance, false)
+    build_in(args, distance, None, false).expect("no limit on shared codes")
 }
 
-fn build_in<T: Boundable>(args: Args<T>, distance: PlocSearchDistance, simd: bool) -> Bvh2 {
-    let args = (args.0, args.1, args.2, args.3, simd);
+fn build_in<T: Boundable>(
+    args: Args<T>,
+    distance: PlocSearchDistance,
+    max: Option<usize>,
+    simd: bool,
+) -> Option<Bvh2> {
+    let args = (args.0, args.1, args.2, args.3, max, simd);
     match distance {
         PlocSearchDistance::Minimum => ploc::<1, T>(args),
         PlocSearchDistance::VeryLow => ploc::<2, T>(args),
@@ -260,25 +280,28 @@ fn cost_row(n: &Nodes, j: usize, k: usize, costs: &mut [f32]) {
     }
 }
 
-/// The PLOC build proper (see [`build`]), with search distance `S`.
+/// The PLOC build proper (see [`build`] and [`build_unless_crowded`]),
+/// with search distance `S`.
 fn ploc<const S: usize, T: Boundable>(
-    (primitives, indices, precision, search_depth_threshold, simd): (
+    (primitives, indices, precision, search_depth_threshold, max, simd): (
         &[T],
         Vec<u32>,
         SortPrecision,
         usize,
+        Option<usize>,
         bool,
     ),
-) -> Bvh2 {
+) -> Option<Bvh2> {
     assert!(S < i8::MAX as usize);
     let n = primitives.len();
+    if n == 0 {
+        let mut bvh = Bvh2::zeroed(0);
+        bvh.primitive_indices = indices;
+        return Some(bvh);
+    }
+    let order = morton_order(primitives, precision, max)?;
     let mut bvh = Bvh2::zeroed(n);
     bvh.primitive_indices = indices;
-    if n == 0 {
-        return bvh;
-    }
-
-    let order = morton_order(primitives, precision);
     let mut cur = Nodes::zeroed(n);
     let mut next = Nodes::zeroed(n);
     {
@@ -326,7 +349,7 @@ fn ploc<const S: usize, T: Boundable>(
     bvh.nodes[0] = cur.node(0);
     bvh.max_depth = DEFAULT_MAX_STACK_DEPTH.max(depth + 1);
     bvh.children_are_ordered_after_parents = true;
-    bvh
+    Some(bvh)
 }
 
 /// Lengths of the chunks of `n` items, `chunk` to a chunk but the last.
@@ -523,8 +546,13 @@ fn merge_pass(cur: &Nodes, merge: &[i8], next: &mut Nodes, nodes: &mut [Bvh2Node
 }
 
 /// The primitives in Morton order of their box centres, within the
-/// bounds of all the boxes, as obvhs orders them.
-fn morton_order<T: Boundable>(primitives: &[T], precision: SortPrecision) -> Vec<u32> {
+/// bounds of all the boxes, as obvhs orders them (equal codes in input
+/// order); `None` where more than `max` share a code.
+fn morton_order<T: Boundable>(
+    primitives: &[T],
+    precision: SortPrecision,
+    max: Option<usize>,
+) -> Option<Vec<u32>> {
     let bounds = primitives
         .par_iter()
         .with_min_len(4096)
@@ -552,7 +580,7 @@ fn morton_order<T: Boundable>(primitives: &[T], precision: SortPrecision) -> Vec
                 .enumerate()
                 .map(|(i, p)| (morton_encode_u64_unorm(centre(p)), i as u32))
                 .collect();
-            radix_order(keys)
+            indices(radix_sort(keys), max)
         }
         SortPrecision::U128 => {
             // The same order by a comparison sort: by code, then index.
@@ -563,23 +591,41 @@ fn morton_order<T: Boundable>(primitives: &[T], precision: SortPrecision) -> Vec
                 .map(|(i, p)| (morton_encode_u128_unorm(centre(p)), i as u32))
                 .collect();
             keys.par_sort_unstable();
-            keys.into_par_iter().map(|k| k.1).collect()
+            indices(keys, max)
         }
     }
+}
+
+/// The indices of `sorted` (codes in order, each with its primitive's
+/// index), or `None` where more than `max` share a code: in order, a run of
+/// more than `max` holds two keys `max` apart with one code.
+fn indices<C: PartialEq + Send + Sync>(
+    sorted: Vec<(C, u32)>,
+    max: Option<usize>,
+) -> Option<Vec<u32>> {
+    if let Some(max) = max
+        && sorted.par_windows(max + 1).any(|w| w[0].0 == w[max].0)
+    {
+        return None;
+    }
+    Some(
+        sorted
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|k| k.1)
+            .collect(),
+    )
 }
 
 /// A Morton code and the index of its primitive.
 type Key = (u64, u32);
 
-/// The indices of `keys` (63-bit codes, each with its primitive's index)
-/// in order of code, equal codes in the order of `keys`.
-fn radix_order(mut keys: Vec<Key>) -> Vec<u32> {
+/// `keys` (63-bit codes, each with its primitive's index) in order of
+/// code, equal codes in the order of `keys`.
+fn radix_sort(mut keys: Vec<Key>) -> Vec<Key> {
     let mut tmp = vec![(0u64, 0u32); keys.len()];
     msd(&mut keys, &mut tmp, 56, false, true);
-    keys.into_par_iter()
-        .with_min_len(4096)
-        .map(|k| k.1)
-        .collect()
+    keys
 }
 
 /// Buckets at most this long are sorted by insertion.
@@ -658,7 +704,7 @@ mod tests {
     /// Random 63-bit codes, and codes of few values (long runs of equal
     /// codes, which keep their order): the order of a stable sort.
     #[test]
-    fn radix_order_sorts() {
+    fn radix_sort_sorts() {
         let mut x = 0x9e3779b97f4a7c15u64;
         let mut next = || {
             x ^= x << 13;
@@ -675,7 +721,8 @@ mod tests {
                 .collect();
             let mut want: Vec<u32> = (0..n as u32).collect();
             want.sort_by_key(|&i| codes[i as usize]);
-            assert_eq!(radix_order(keys), want, "{n} codes under {mask:x}");
+            let got: Vec<u32> = radix_sort(keys).iter().map(|k| k.1).collect();
+            assert_eq!(got, want, "{n} codes under {mask:x}");
         }
     }
 }
