@@ -114,7 +114,10 @@ type Args<'a, T> = (&'a [T], Vec<u32>, SortPrecision, usize);
 
 /// Runs `f` in the build for AVX2 and FMA where `simd` is set (which
 /// [`simd_enabled`] allows); the arithmetic is the same, since nothing is
-/// fused.
+/// fused. Only what is inlined into the trampoline is built for AVX2: `f`
+/// is an `#[inline(always)]` closure calling `#[inline(always)]`
+/// functions (a closure with the work in its body was compiled on its
+/// own, for the baseline, and its selection loop stayed scalar).
 #[inline(always)]
 fn in_simd<R>(simd: bool, f: impl FnOnce() -> R) -> R {
     /// The CPU must support AVX2 and FMA.
