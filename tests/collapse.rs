@@ -174,18 +174,9 @@ fn real_gltf_meshes() {
         "SpecularTest/glTF-Binary/SpecularTest.glb",
         "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
     ] {
-        let path = shared.join("assets/gltf").join(asset);
-        let scene = wavetrace::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
-        let mut meshes = 0;
-        for mesh in scene
-            .world
-            .query::<&wavetrace::scene::components::MeshGeometry>()
-            .iter()
-        {
-            check(asset, &mesh_triangles(mesh), BvhBuildParams::medium_build());
-            meshes += 1;
+        for tris in common::gltf_mesh_triangles(&shared, asset) {
+            check(asset, &tris, BvhBuildParams::medium_build());
         }
-        assert!(meshes > 0, "{asset}: no meshes");
     }
 }
 

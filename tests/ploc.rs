@@ -248,18 +248,9 @@ fn real_gltf_meshes() {
         "Suzanne/glTF/Suzanne.gltf",
         "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
     ] {
-        let path = shared.join("assets/gltf").join(asset);
-        let scene = wavetrace::load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
-        let mut meshes = 0;
-        for mesh in scene
-            .world
-            .query::<&wavetrace::scene::components::MeshGeometry>()
-            .iter()
-        {
-            check(asset, &mesh_triangles(mesh), BvhBuildParams::medium_build());
-            meshes += 1;
+        for tris in common::gltf_mesh_triangles(&shared, asset) {
+            check(asset, &tris, BvhBuildParams::medium_build());
         }
-        assert!(meshes > 0, "{asset}: no meshes");
     }
 }
 
@@ -285,7 +276,7 @@ fn crowded_codes_are_reported() {
                 p.ploc_search_distance,
                 p.sort_precision,
                 p.search_depth_threshold,
-                max,
+                Some(max),
             )
         };
         let want = ploc::build(
@@ -314,7 +305,7 @@ fn crowded_codes_are_reported() {
         p.ploc_search_distance,
         p.sort_precision,
         p.search_depth_threshold,
-        64,
+        Some(64),
     )
     .expect("pairs are not a crowd");
     let want = ploc::build(

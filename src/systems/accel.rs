@@ -178,10 +178,11 @@ fn transformed_bounds(local: Aabb, m: &DAffine3) -> Aabb {
 /// PLOC (obvhs', and [`super::ploc`] after it) pairs nodes with their
 /// cheapest neighbour and, between equal costs, always the rightmost one:
 /// among identical boxes almost no two nodes choose each other, each pass
-/// merges a handful, and the build is quadratic (16,384 coincident spheres: 9 s). Distinct boxes restore
-/// the usual pairing. Growing a box keeps it conservative, and scenes
-/// without duplicates are untouched. Used for the TLAS (instances) and, after
-/// a cheap hash check ([`duplicates_separated`]), for a mesh's triangles.
+/// merges a handful, and the build is quadratic (16,384 coincident
+/// spheres: 9 s). Distinct boxes restore the usual pairing. Growing a box
+/// keeps it conservative, and scenes without duplicates are untouched.
+/// Used for the TLAS (instances) and, after a cheap hash check
+/// ([`duplicates_separated`]), for a mesh's triangles.
 fn separate_duplicates(boxes: &mut [Aabb]) {
     let key = box_key;
     let mut seen: std::collections::HashMap<[u32; 6], u32, BuildHasherDefault<FxHasher>> =

@@ -79,18 +79,14 @@ fn binary_in<T: Boundable>(
     spatial_splits: bool,
     max: Option<usize>,
 ) -> Option<Bvh2> {
-    let p = &params;
-    let (distance, precision, depth) = (
-        p.ploc_search_distance,
-        p.sort_precision,
-        p.search_depth_threshold,
-    );
-    let mut bvh2 = match max {
-        Some(max) => {
-            super::ploc::build_unless_crowded(primitives, indices, distance, precision, depth, max)?
-        }
-        None => super::ploc::build(primitives, indices, distance, precision, depth),
-    };
+    let mut bvh2 = super::ploc::build_unless_crowded(
+        primitives,
+        indices,
+        params.ploc_search_distance,
+        params.sort_precision,
+        params.search_depth_threshold,
+        max,
+    )?;
     bvh2.uses_spatial_splits = spatial_splits;
     ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
     Some(bvh2)

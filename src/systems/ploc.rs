@@ -59,23 +59,30 @@ pub fn build<T: Boundable>(
     precision: SortPrecision,
     search_depth_threshold: usize,
 ) -> Bvh2 {
-    let args = (primitives, indices, precision, search_depth_threshold);
-    build_in(args, distance, None, simd_enabled()).expect("no limit on shared codes")
+    build_unless_crowded(
+        primitives,
+        indices,
+        distance,
+        precision,
+        search_depth_threshold,
+        None,
+    )
+    .expect("no limit on shared codes")
 }
 
-/// [`build`], unless more than `max` primitives share a Morton code (as
-/// repeats of one box do), which it reports with `None` once the codes are
-/// sorted, before building anything.
+/// [`build`], unless more than `max` (where given) primitives share a
+/// Morton code (as repeats of one box do), which it reports with `None`
+/// once the codes are sorted, before building anything.
 pub fn build_unless_crowded<T: Boundable>(
     primitives: &[T],
     indices: Vec<u32>,
     distance: PlocSearchDistance,
     precision: SortPrecision,
     search_depth_threshold: usize,
-    max: usize,
+    max: Option<usize>,
 ) -> Option<Bvh2> {
     let args = (primitives, indices, precision, search_depth_threshold);
-    build_in(args, distance, Some(max), simd_enabled())
+    build_in(args, distance, max, simd_enabled())
 }
 
 /// [`build`] in the baseline build, whatever the CPU (public, so tests

@@ -308,3 +308,18 @@ pub fn base64(bytes: &[u8]) -> String {
     }
     out
 }
+
+/// The triangles of each mesh of the shared glTF `asset` (a path under
+/// `assets/gltf` in `shared`), one list a mesh; at least one mesh.
+pub fn gltf_mesh_triangles(shared: &Path, asset: &str) -> Vec<Vec<obvhs::triangle::Triangle>> {
+    let path = shared.join("assets/gltf").join(asset);
+    let scene = load_scene(&path).unwrap_or_else(|e| panic!("{e}"));
+    let meshes: Vec<_> = scene
+        .world
+        .query::<&wavetrace::scene::components::MeshGeometry>()
+        .iter()
+        .map(wavetrace::systems::accel::mesh_triangles)
+        .collect();
+    assert!(!meshes.is_empty(), "{asset}: no meshes");
+    meshes
+}
