@@ -34,12 +34,14 @@ pub fn frame_bytes(settings: &RenderSettings, format: OutputFormat, threads: usi
 }
 
 /// Memory available to this process, bytes: `MemAvailable` of
-/// `/proc/meminfo`, or `None` where that cannot be read.
+/// `/proc/meminfo`, plus the freed blocks the process allocator keeps for
+/// reuse ([`crate::alloc::cached_bytes`]), or `None` where `/proc/meminfo`
+/// cannot be read.
 pub fn available_bytes() -> Option<u64> {
     let info = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
+    Some(kib * 1024 + crate::alloc::cached_bytes() as u64)
 }
 
 fn gib(bytes: u64) -> f64 {

@@ -22,7 +22,7 @@
 //! | [`sequence`] | write | animations: frame paths, ranges, shards, the sequence loop |
 //! | [`sweep`] | measure | time against error over quality knobs |
 //! | [`budget`] | before rendering | a frame's memory, estimated and checked against what is available |
-//! | [`alloc`] | process | the allocator the binary installs: large blocks on transparent huge pages |
+//! | [`alloc`] | process | the allocator the binary installs: large blocks on transparent huge pages, kept for reuse |
 //! | [`geom`], [`material`], [`light`], [`color`], [`settings`], [`error`] | shared leaves | intersection and robust offsets; materials and textures; punctual lights; sRGB; render settings; the error type |
 //!
 //! # Layering: dependencies point one way
