@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::Rng;
+use common::{Rng, on_threads, soup, v};
 use glam::Vec3A;
 use obvhs::BvhBuildParams;
 use obvhs::cwbvh::CwBvh;
@@ -16,14 +16,6 @@ use obvhs::triangle::Triangle;
 use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::mesh_triangles;
 use wavetrace::systems::collapse::{build_bvh2, build_bvh8_from_tris, collapse, collapse_baseline};
-
-fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
 
 fn assert_same(what: &str, got: &CwBvh, want: &CwBvh) {
     assert_eq!(got.nodes.len(), want.nodes.len(), "{what}: node count");
@@ -61,26 +53,6 @@ fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
         let got = on_threads(2, || collapse_baseline(&b, leaf));
         assert_same(&format!("{what}, {leaf} per leaf, baseline"), &got, &want);
     }
-}
-
-fn v(p: glam::DVec3) -> Vec3A {
-    Vec3A::new(p.x as f32, p.y as f32, p.z as f32)
-}
-
-/// `n` triangles of size about `size / 50` scattered through a cube of
-/// side `size` around `centre`.
-fn soup(rng: &mut Rng, n: usize, centre: f64, size: f64) -> Vec<Triangle> {
-    (0..n)
-        .map(|_| {
-            let c = glam::DVec3::splat(centre) + rng.in_ball() * size;
-            let t = |rng: &mut Rng| v(c + rng.in_ball() * (size / 50.0));
-            Triangle {
-                v0: t(rng),
-                v1: t(rng),
-                v2: t(rng),
-            }
-        })
-        .collect()
 }
 
 #[test]
@@ -136,17 +108,7 @@ fn degenerate_meshes() {
     }
     check("flat grid", &grid, p);
     // A fan around one vertex, and triangles collapsed to points and lines.
-    let fan: Vec<Triangle> = (0..500)
-        .map(|i| {
-            let a = i as f32 * 0.0125;
-            Triangle {
-                v0: Vec3A::ZERO,
-                v1: Vec3A::new(a.cos(), a.sin(), 0.0),
-                v2: Vec3A::new((a + 0.0125).cos(), (a + 0.0125).sin(), 0.0),
-            }
-        })
-        .collect();
-    check("fan", &fan, p);
+    check("fan", &common::fan(), p);
     let mut rng = Rng::new(3);
     let slivers: Vec<Triangle> = (0..400)
         .map(|i| {
@@ -165,19 +127,18 @@ fn degenerate_meshes() {
 
 #[test]
 fn real_gltf_meshes() {
-    let Some(shared) = common::shared("the glTF collapse test") else {
-        return;
-    };
-    for asset in [
-        "CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb",
-        "Suzanne/glTF/Suzanne.gltf",
-        "SpecularTest/glTF-Binary/SpecularTest.glb",
-        "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
-    ] {
-        for tris in common::gltf_mesh_triangles(&shared, asset) {
-            check(asset, &tris, BvhBuildParams::medium_build());
-        }
-    }
+    common::each_gltf_mesh(
+        "the glTF collapse test",
+        &[
+            "CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb",
+            "Suzanne/glTF/Suzanne.gltf",
+            "SpecularTest/glTF-Binary/SpecularTest.glb",
+            "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
+        ],
+        |asset, tris| {
+            check(asset, tris, BvhBuildParams::medium_build());
+        },
+    );
 }
 
 /// 10,000 nested triangles: PLOC pairs each with the next larger one, so
@@ -186,16 +147,7 @@ fn real_gltf_meshes() {
 /// collapse's frame size would need megabytes).
 #[test]
 fn a_chain_ten_thousand_deep() {
-    let tris: Vec<Triangle> = (0..10_000)
-        .map(|k| {
-            let x = 1.001f32.powi(k);
-            Triangle {
-                v0: Vec3A::new(-x, -x, 0.0),
-                v1: Vec3A::new(x, -x, 0.0),
-                v2: Vec3A::new(0.0, x, 0.0),
-            }
-        })
-        .collect();
+    let tris = common::nested_triangles(10_000);
     let b = build_bvh2(&tris, BvhBuildParams::medium_build());
     let mut stack = vec![(0usize, 1usize)];
     let mut depth = 0;

@@ -12,8 +12,8 @@
 
 mod common;
 
-use common::Rng;
-use glam::{DVec3, Vec3A};
+use common::{Rng, assert_same_bvh2 as assert_same, on_threads, quads, soup, v};
+use glam::DVec3;
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
@@ -23,35 +23,6 @@ use obvhs::triangle::Triangle;
 use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::mesh_triangles;
 use wavetrace::systems::ploc;
-
-fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap()
-        .install(f)
-}
-
-fn assert_same(what: &str, got: &Bvh2, want: &Bvh2) {
-    assert_eq!(got.nodes.len(), want.nodes.len(), "{what}: node count");
-    let key = |b: &Bvh2, i: usize| {
-        let n = &b.nodes[i];
-        (*n.aabb(), n.prim_count, n.first_index)
-    };
-    if let Some(i) = (0..got.nodes.len()).find(|&i| key(got, i) != key(want, i)) {
-        panic!(
-            "{what}: node {i} of {} differs:\n got  {:?}\n want {:?}",
-            got.nodes.len(),
-            got.nodes[i],
-            want.nodes[i]
-        );
-    }
-    assert_eq!(got.max_depth, want.max_depth, "{what}: depth");
-    assert_eq!(
-        got.children_are_ordered_after_parents, want.children_are_ordered_after_parents,
-        "{what}"
-    );
-}
 
 /// The Morton code of each primitive's box centre, computed as obvhs
 /// computes it, as a u128 whatever the width.
@@ -129,26 +100,6 @@ fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
     assert_same(&format!("{what}, baseline"), &got, &want);
 }
 
-fn v(p: DVec3) -> Vec3A {
-    Vec3A::new(p.x as f32, p.y as f32, p.z as f32)
-}
-
-/// `n` triangles of size about `size / 50` scattered through a cube of
-/// side `size` around `centre`.
-fn soup(rng: &mut Rng, n: usize, centre: f64, size: f64) -> Vec<Triangle> {
-    (0..n)
-        .map(|_| {
-            let c = DVec3::splat(centre) + rng.in_ball() * size;
-            let t = |rng: &mut Rng| v(c + rng.in_ball() * (size / 50.0));
-            Triangle {
-                v0: t(rng),
-                v1: t(rng),
-                v2: t(rng),
-            }
-        })
-        .collect()
-}
-
 #[test]
 fn random_soups_at_every_scale() {
     let mut rng = Rng::new(17);
@@ -178,29 +129,6 @@ fn every_preset() {
     }
 }
 
-/// An `n` by `n` grid of unit quads in the plane y = 0, two triangles
-/// each: the two share a box, so every code is shared.
-fn quads(n: usize) -> Vec<Triangle> {
-    let mut tris = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
-            let (x, z) = (i as f32, j as f32);
-            let p = |dx: f32, dz: f32| Vec3A::new(x + dx, 0.0, z + dz);
-            tris.push(Triangle {
-                v0: p(0.0, 0.0),
-                v1: p(1.0, 0.0),
-                v2: p(0.0, 1.0),
-            });
-            tris.push(Triangle {
-                v0: p(1.0, 0.0),
-                v1: p(1.0, 1.0),
-                v2: p(0.0, 1.0),
-            });
-        }
-    }
-    tris
-}
-
 #[test]
 fn shared_codes_and_degenerate_meshes() {
     let p = BvhBuildParams::medium_build();
@@ -224,34 +152,23 @@ fn shared_codes_and_degenerate_meshes() {
         })
         .collect();
     check("points and lines", &slivers, p);
-    let fan: Vec<Triangle> = (0..500)
-        .map(|i| {
-            let a = i as f32 * 0.0125;
-            Triangle {
-                v0: Vec3A::ZERO,
-                v1: Vec3A::new(a.cos(), a.sin(), 0.0),
-                v2: Vec3A::new((a + 0.0125).cos(), (a + 0.0125).sin(), 0.0),
-            }
-        })
-        .collect();
-    check("fan", &fan, p);
+    check("fan", &common::fan(), p);
     check("icosphere", &mesh_triangles(&common::icosphere(6)), p);
 }
 
 #[test]
 fn real_gltf_meshes() {
-    let Some(shared) = common::shared("the glTF PLOC test") else {
-        return;
-    };
-    for asset in [
-        "ToyCar/glTF/ToyCar.gltf",
-        "Suzanne/glTF/Suzanne.gltf",
-        "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
-    ] {
-        for tris in common::gltf_mesh_triangles(&shared, asset) {
-            check(asset, &tris, BvhBuildParams::medium_build());
-        }
-    }
+    common::each_gltf_mesh(
+        "the glTF PLOC test",
+        &[
+            "ToyCar/glTF/ToyCar.gltf",
+            "Suzanne/glTF/Suzanne.gltf",
+            "GlassVaseFlowers/glTF-Binary/GlassVaseFlowers.glb",
+        ],
+        |asset, tris| {
+            check(asset, tris, BvhBuildParams::medium_build());
+        },
+    );
 }
 
 /// `build_unless_crowded` declines exactly where more than `max`

@@ -1,5 +1,5 @@
 //! The BVH build's last step, for [`super::accel`]: a binary BVH
-//! ([`super::ploc`], then obvhs' reinsertion optimiser) collapsed to the
+//! ([`super::ploc`], then [`super::reinsertion`]) collapsed to the
 //! compressed eight-wide BVH that [`crate::render::scene::Bvh8`] decodes,
 //! on the rayon workers.
 //!
@@ -19,7 +19,6 @@ use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 
 use glam::Vec3A;
 use obvhs::bvh2::Bvh2;
-use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::splits::split_aabbs_preset;
@@ -37,7 +36,7 @@ pub fn build_bvh8<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> CwB
 }
 
 /// The binary BVH the collapse starts from: PLOC ([`super::ploc`]) over
-/// `primitives` (one to a leaf), then obvhs' reinsertion optimiser.
+/// `primitives` (one to a leaf), then reinsertion ([`super::reinsertion`]).
 pub fn build_bvh2<T: Boundable>(primitives: &[T], params: BvhBuildParams) -> Bvh2 {
     binary(
         primitives,
@@ -88,7 +87,7 @@ fn binary_in<T: Boundable>(
         max,
     )?;
     bvh2.uses_spatial_splits = spatial_splits;
-    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    super::reinsertion::optimize(&mut bvh2, params.reinsertion_batch_ratio);
     Some(bvh2)
 }
 

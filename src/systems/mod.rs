@@ -20,6 +20,7 @@ pub mod extract;
 pub mod place;
 pub mod plan;
 pub mod ploc;
+pub mod reinsertion;
 pub mod transforms;
 
 use crate::render::scene::RenderScene;

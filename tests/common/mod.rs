@@ -323,3 +323,130 @@ pub fn gltf_mesh_triangles(shared: &Path, asset: &str) -> Vec<Vec<obvhs::triangl
     assert!(!meshes.is_empty(), "{asset}: no meshes");
     meshes
 }
+
+// BVH builder tests: thread pools, generated meshes, tree comparison.
+
+/// A binary node's box, primitive count and first index.
+pub fn bvh2_node(b: &obvhs::bvh2::Bvh2, i: usize) -> (obvhs::aabb::Aabb, u32, u32) {
+    let n = &b.nodes[i];
+    (*n.aabb(), n.prim_count, n.first_index)
+}
+
+/// Two binary trees are the same node for node, with the same depth and
+/// order flag.
+pub fn assert_same_bvh2(what: &str, got: &obvhs::bvh2::Bvh2, want: &obvhs::bvh2::Bvh2) {
+    assert_eq!(got.nodes.len(), want.nodes.len(), "{what}: node count");
+    if let Some(i) = (0..got.nodes.len()).find(|&i| bvh2_node(got, i) != bvh2_node(want, i)) {
+        panic!(
+            "{what}: node {i} of {} differs:\n got  {:?}\n want {:?}",
+            got.nodes.len(),
+            got.nodes[i],
+            want.nodes[i]
+        );
+    }
+    assert_eq!(got.max_depth, want.max_depth, "{what}: depth");
+    assert_eq!(
+        got.children_are_ordered_after_parents, want.children_are_ordered_after_parents,
+        "{what}"
+    );
+}
+
+/// Runs `f` on a pool of `threads` workers.
+pub fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// `p` in single precision.
+pub fn v(p: glam::DVec3) -> glam::Vec3A {
+    glam::Vec3A::new(p.x as f32, p.y as f32, p.z as f32)
+}
+
+/// `n` triangles of size about `size / 50` scattered through a cube of
+/// side `size` around `centre`.
+pub fn soup(rng: &mut Rng, n: usize, centre: f64, size: f64) -> Vec<obvhs::triangle::Triangle> {
+    (0..n)
+        .map(|_| {
+            let c = glam::DVec3::splat(centre) + rng.in_ball() * size;
+            let t = |rng: &mut Rng| v(c + rng.in_ball() * (size / 50.0));
+            obvhs::triangle::Triangle {
+                v0: t(rng),
+                v1: t(rng),
+                v2: t(rng),
+            }
+        })
+        .collect()
+}
+
+/// An `n` by `n` grid of unit quads in the plane y = 0, two triangles
+/// each: the two share a box, so every Morton code is shared.
+pub fn quads(n: usize) -> Vec<obvhs::triangle::Triangle> {
+    let mut tris = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let (x, z) = (i as f32, j as f32);
+            let p = |dx: f32, dz: f32| glam::Vec3A::new(x + dx, 0.0, z + dz);
+            tris.push(obvhs::triangle::Triangle {
+                v0: p(0.0, 0.0),
+                v1: p(1.0, 0.0),
+                v2: p(0.0, 1.0),
+            });
+            tris.push(obvhs::triangle::Triangle {
+                v0: p(1.0, 0.0),
+                v1: p(1.0, 1.0),
+                v2: p(0.0, 1.0),
+            });
+        }
+    }
+    tris
+}
+
+/// 500 thin triangles around one vertex, as a fan.
+pub fn fan() -> Vec<obvhs::triangle::Triangle> {
+    (0..500)
+        .map(|i| {
+            let a = i as f32 * 0.0125;
+            obvhs::triangle::Triangle {
+                v0: glam::Vec3A::ZERO,
+                v1: glam::Vec3A::new(a.cos(), a.sin(), 0.0),
+                v2: glam::Vec3A::new((a + 0.0125).cos(), (a + 0.0125).sin(), 0.0),
+            }
+        })
+        .collect()
+}
+
+/// `n` nested triangles, each 1.001 times the one inside it: PLOC pairs
+/// each with the next larger one, so the binary tree is a chain `n` deep.
+pub fn nested_triangles(n: i32) -> Vec<obvhs::triangle::Triangle> {
+    (0..n)
+        .map(|k| {
+            let x = 1.001f32.powi(k);
+            obvhs::triangle::Triangle {
+                v0: glam::Vec3A::new(-x, -x, 0.0),
+                v1: glam::Vec3A::new(x, -x, 0.0),
+                v2: glam::Vec3A::new(0.0, x, 0.0),
+            }
+        })
+        .collect()
+}
+
+/// Calls `f` with each mesh's triangles of each shared glTF asset in
+/// `assets`; nothing where the shared assets are missing (`what` names
+/// the test in the notice).
+pub fn each_gltf_mesh(
+    what: &str,
+    assets: &[&str],
+    mut f: impl FnMut(&str, &[obvhs::triangle::Triangle]),
+) {
+    let Some(shared) = shared(what) else {
+        return;
+    };
+    for asset in assets {
+        for tris in gltf_mesh_triangles(&shared, asset) {
+            f(asset, &tris);
+        }
+    }
+}
