@@ -55,7 +55,8 @@ pub struct HugePageAlloc;
 
 // SAFETY: a small block comes from `System` with the caller's layout and
 // is returned to it with the same layout. A large block is a private
-// mapping of whole 2 MiB pages, aligned to 2 MiB, which `pool` records
+// mapping of whole 2 MiB pages (aligned to 2 MiB when mapped, to a page
+// at least once the kernel has moved it to grow it), which `pool` records
 // from the moment it is handed out until it is freed; it is handed to one
 // caller at a time, never shorter than the caller asked, and its contents
 // move with it on `realloc`. `advise` only passes the kernel a range of
@@ -172,7 +173,8 @@ mod pool {
 
     use super::{CACHE_MAX, HUGE_PAGE_MIN, advise_pages};
 
-    /// Large blocks are whole 2 MiB pages, aligned to 2 MiB.
+    /// Large blocks are whole 2 MiB pages, mapped aligned to 2 MiB (a block
+    /// the kernel moves to grow it keeps page alignment only).
     const PAGE: usize = 2 << 20;
     const LIVE_MAX: usize = 256;
     const FREE_MAX: usize = 64;
@@ -360,18 +362,19 @@ mod pool {
     }
 
     pub fn resize(block: *mut u8, old: Layout, new: Layout) -> Resize {
-        let mut t = tables();
-        let live = if pooled(old) {
-            t.find_live(block as usize)
+        // A small block's resize (most of them: every growing `Vec`) is
+        // decided without the lock.
+        let not_ours = if pooled(new) {
+            Resize::Move
         } else {
-            None
+            Resize::System
         };
-        let Some(i) = live else {
-            return if pooled(new) {
-                Resize::Move
-            } else {
-                Resize::System
-            };
+        if !pooled(old) {
+            return not_ours;
+        }
+        let mut t = tables();
+        let Some(i) = t.find_live(block as usize) else {
+            return not_ours;
         };
         let len = t.live[i].len;
         if pooled(new) && new.size() <= len {

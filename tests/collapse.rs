@@ -57,17 +57,13 @@ fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
 
 #[test]
 fn random_soups_at_every_scale() {
-    let mut rng = Rng::new(7);
-    for n in [1, 2, 3, 4, 9, 17, 100, 3000, 40_000] {
-        for (centre, size) in [(0.0, 1.0), (1e-5, 1e-6), (3e5, 1e5), (-2e9, 1e8)] {
-            let tris = soup(&mut rng, n, centre, size);
-            check(
-                &format!("{n} triangles at {centre} size {size}"),
-                &tris,
-                BvhBuildParams::medium_build(),
-            );
-        }
-    }
+    common::each_soup(
+        7,
+        &[1, 2, 3, 4, 9, 17, 100, 3000, 40_000],
+        |what, _, tris| {
+            check(what, tris, BvhBuildParams::medium_build());
+        },
+    );
 }
 
 #[test]

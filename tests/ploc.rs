@@ -102,17 +102,13 @@ fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
 
 #[test]
 fn random_soups_at_every_scale() {
-    let mut rng = Rng::new(17);
-    for n in [1, 2, 3, 4, 9, 17, 100, 3000, 40_000, 200_000] {
-        for (centre, size) in [(0.0, 1.0), (1e-5, 1e-6), (3e5, 1e5), (-2e9, 1e8)] {
-            let tris = soup(&mut rng, n, centre, size);
-            check(
-                &format!("{n} triangles at {centre} size {size}"),
-                &tris,
-                BvhBuildParams::medium_build(),
-            );
-        }
-    }
+    common::each_soup(
+        17,
+        &[1, 2, 3, 4, 9, 17, 100, 3000, 40_000, 200_000],
+        |what, _, tris| {
+            check(what, tris, BvhBuildParams::medium_build());
+        },
+    );
 }
 
 /// Every preset's search distance (1 to 32), depth of one-neighbour

@@ -55,18 +55,17 @@ fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) -> usize {
 
 #[test]
 fn random_soups_at_every_scale() {
-    let mut rng = Rng::new(23);
-    for n in [1, 2, 3, 4, 9, 17, 100, 3000, 40_000, 200_000] {
-        for (centre, size) in [(0.0, 1.0), (1e-5, 1e-6), (3e5, 1e5), (-2e9, 1e8)] {
-            let tris = soup(&mut rng, n, centre, size);
-            let what = format!("{n} triangles at {centre} size {size}");
-            let changed = check(&what, &tris, BvhBuildParams::medium_build());
+    common::each_soup(
+        23,
+        &[1, 2, 3, 4, 9, 17, 100, 3000, 40_000, 200_000],
+        |what, n, tris| {
+            let changed = check(what, tris, BvhBuildParams::medium_build());
             // The comparison means something: the trees were improved.
             if n >= 3000 {
                 assert!(changed > 0, "{what}: reinsertion moved nothing");
             }
-        }
-    }
+        },
+    );
 }
 
 /// Every preset's batch size (none at all for the fastest).

@@ -381,6 +381,23 @@ pub fn soup(rng: &mut Rng, n: usize, centre: f64, size: f64) -> Vec<obvhs::trian
         .collect()
 }
 
+/// Calls `f` with random soups of each size in `sizes` at four scales
+/// (around the origin, tiny near it, large far from it, and huge at
+/// -2e9), named for the message of a failed check.
+pub fn each_soup(
+    seed: u64,
+    sizes: &[usize],
+    mut f: impl FnMut(&str, usize, &[obvhs::triangle::Triangle]),
+) {
+    let mut rng = Rng::new(seed);
+    for &n in sizes {
+        for (centre, size) in [(0.0, 1.0), (1e-5, 1e-6), (3e5, 1e5), (-2e9, 1e8)] {
+            let tris = soup(&mut rng, n, centre, size);
+            f(&format!("{n} triangles at {centre} size {size}"), n, &tris);
+        }
+    }
+}
+
 /// An `n` by `n` grid of unit quads in the plane y = 0, two triangles
 /// each: the two share a box, so every Morton code is shared.
 pub fn quads(n: usize) -> Vec<obvhs::triangle::Triangle> {
