@@ -52,11 +52,16 @@ pub fn sphere(o: Vec3A, d: Vec3A, radius: f32, t_max: f32) -> Option<f32> {
 /// in structure-of-arrays form (`o[axis][lane]`), lane `i` within
 /// `t_max[i]`: the lanes hit, and their `t`.
 ///
-/// Every lane runs [`sphere`]'s f64 arithmetic, operation for operation
-/// (both roots computed and one selected where [`sphere`] branches), in a
-/// loop over the lanes that compiles to four-wide f64 instructions under
-/// the AVX2 + FMA dispatch; so each lane's answer is [`sphere`]'s, bit for
-/// bit.
+/// Every lane runs [`sphere`]'s f64 arithmetic, operation for operation,
+/// in loops over the lanes that compile to four-wide f64 instructions
+/// under the AVX2 + FMA dispatch; so each lane's answer is [`sphere`]'s,
+/// bit for bit. Where none of `lanes` reaches the sphere (the
+/// discriminant), the square root and the divisions are skipped. Where
+/// `q == 0` (`b == 0` and a zero discriminant: a ray along the tangent
+/// plane at its origin, which lies on the sphere), [`sphere`] takes both
+/// roots from the second form, `0 / a`, and misses; this form's `c / q`
+/// is then `0 / 0` and its `q / a` zero, and it misses too, so that
+/// branch is left out. `t` is meaningful only for the lanes hit.
 #[inline(always)]
 pub fn sphere8(
     o: &[[f32; 8]; 3],
@@ -66,32 +71,46 @@ pub fn sphere8(
     t_max: &[f32; 8],
 ) -> (u8, [f32; 8]) {
     let r = radius as f64;
-    let mut hit = [0i32; 8];
-    let mut out = [0.0f32; 8];
+    let mut ok = [0i32; 8];
+    let (mut a, mut b, mut disc) = ([0.0f64; 8], [0.0f64; 8], [0.0f64; 8]);
     for i in 0..8 {
         let (ox, oy, oz) = (o[0][i] as f64, o[1][i] as f64, o[2][i] as f64);
         let (dx, dy, dz) = (d[0][i] as f64, d[1][i] as f64, d[2][i] as f64);
-        let a = dx * dx + dy * dy + dz * dz;
+        a[i] = dx * dx + dy * dy + dz * dz;
         let finite = |x: f64| x.abs() < f64::INFINITY;
-        let mut ok = a > 0.0 && finite(a) && finite(ox) && finite(oy) && finite(oz);
-        let b = -(ox * dx + oy * dy + oz * dz);
-        let s = b / a;
+        b[i] = -(ox * dx + oy * dy + oz * dz);
+        let s = b[i] / a[i];
         let (cx, cy, cz) = (ox + s * dx, oy + s * dy, oz + s * dz);
-        let disc = a * (r * r - (cx * cx + cy * cy + cz * cz));
-        ok &= disc >= 0.0;
-        let sq = disc.sqrt();
-        let q = if b >= 0.0 { b + sq } else { b - sq };
+        disc[i] = a[i] * (r * r - (cx * cx + cy * cy + cz * cz));
+        let reach =
+            a[i] > 0.0 && finite(a[i]) && finite(ox) && finite(oy) && finite(oz) && disc[i] >= 0.0;
+        ok[i] = -(reach as i32);
+    }
+    let reach = sign_mask(&ok) & lanes;
+    let mut out = [0.0f32; 8];
+    if reach == 0 {
+        return (0, out);
+    }
+    let (mut t0, mut t1) = ([0.0f64; 8], [0.0f64; 8]);
+    for i in 0..8 {
+        let (ox, oy, oz) = (o[0][i] as f64, o[1][i] as f64, o[2][i] as f64);
+        let sq = disc[i].sqrt();
+        let q = if b[i] >= 0.0 { b[i] + sq } else { b[i] - sq };
         let c = (ox * ox + oy * oy + oz * oz) - r * r;
-        let from_centre = q == 0.0;
-        let t0 = if from_centre { (b - sq) / a } else { c / q };
-        let t1 = if from_centre { (b + sq) / a } else { q / a };
-        let (t0, t1) = if t0 > t1 { (t1, t0) } else { (t0, t1) };
+        t0[i] = c / q;
+        t1[i] = q / a[i];
+    }
+    for i in 0..8 {
+        let (t0, t1) = if t0[i] > t1[i] {
+            (t1[i], t0[i])
+        } else {
+            (t0[i], t1[i])
+        };
         let t = if t0 > 0.0 { t0 } else { t1 };
-        ok &= t > 0.0 && t < t_max[i] as f64;
-        hit[i] = -(ok as i32);
+        ok[i] &= -((t > 0.0 && t < t_max[i] as f64) as i32);
         out[i] = t as f32;
     }
-    (sign_mask(&hit) & lanes, out)
+    (sign_mask(&ok) & reach, out)
 }
 
 /// Rectangle `|x| <= hx, |z| <= hz` in the local plane `y = 0`.
@@ -109,6 +128,51 @@ pub fn plane(o: Vec3A, d: Vec3A, t_max: f32) -> Option<f32> {
     let t = -o.y / d.y;
     (t > 0.0 && t < t_max && t.is_finite() && o.x.is_finite() && o.z.is_finite() && d.is_finite())
         .then_some(t)
+}
+
+/// [`plane`]'s answers for the `lanes` (a bit mask) of eight local rays
+/// in structure-of-arrays form, lane `i` within `t_max[i]`: the lanes hit,
+/// and their `t`, each [`plane`]'s bit for bit (the same operations lane
+/// by lane, in one loop that compiles to eight-wide instructions).
+#[inline(always)]
+pub fn plane8(o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], lanes: u8, t_max: &[f32; 8]) -> (u8, [f32; 8]) {
+    let mut ok = [0i32; 8];
+    let mut out = [0.0f32; 8];
+    for i in 0..8 {
+        let finite = |x: f32| x.abs() < f32::INFINITY;
+        let t = -o[1][i] / d[1][i];
+        let hit = t > 0.0
+            && t < t_max[i]
+            && finite(t)
+            && finite(o[0][i])
+            && finite(o[2][i])
+            && finite(d[0][i])
+            && finite(d[1][i])
+            && finite(d[2][i]);
+        ok[i] = -(hit as i32);
+        out[i] = t;
+    }
+    (sign_mask(&ok) & lanes, out)
+}
+
+/// [`quad`]'s answers for eight local rays, as [`plane8`] gives
+/// [`plane`]'s.
+#[inline(always)]
+pub fn quad8(
+    o: &[[f32; 8]; 3],
+    d: &[[f32; 8]; 3],
+    lanes: u8,
+    hx: f32,
+    hz: f32,
+    t_max: &[f32; 8],
+) -> (u8, [f32; 8]) {
+    let (found, t) = plane8(o, d, lanes, t_max);
+    let mut inside = [0i32; 8];
+    for i in 0..8 {
+        let (px, pz) = (o[0][i] + t[i] * d[0][i], o[2][i] + t[i] * d[2][i]);
+        inside[i] = -((px.abs() <= hx && pz.abs() <= hz) as i32);
+    }
+    (sign_mask(&inside) & found, t)
 }
 
 /// A triangle hit: distance and barycentric weights of the three vertices.
@@ -289,12 +353,20 @@ impl Rays8 {
     /// Puts ray `o + t d` in lane `i`.
     #[inline(always)]
     pub fn set(&mut self, i: usize, o: Vec3A, d: Vec3A) {
+        self.set_ray(i, o, d);
         let s = Shear::new(d);
+        (self.kz[i], self.sx[i], self.sy[i], self.sz[i]) = (s.kz, s.sx, s.sy, s.sz);
+    }
+
+    /// Puts ray `o + t d` in lane `i` without its shear, for rays that
+    /// meet no [`triangle8`] (those of the instance layer, which meshes
+    /// test in their own frame).
+    #[inline(always)]
+    pub fn set_ray(&mut self, i: usize, o: Vec3A, d: Vec3A) {
         for a in 0..3 {
             self.o[a][i] = o[a];
             self.d[a][i] = d[a];
         }
-        (self.kz[i], self.sx[i], self.sy[i], self.sz[i]) = (s.kz, s.sx, s.sy, s.sz);
     }
 
     #[inline(always)]
@@ -768,6 +840,11 @@ mod tests {
                     4 => oi = Vec3A::ZERO,
                     5 => di = (vec3a(0.0, radius, 0.0) - oi) * 1.7,
                     6 => t_max[i] = rng.unit().abs() * 4.0 * radius,
+                    // Tangent at the origin, on the sphere: q == 0.
+                    3 if case % 4 == 0 => {
+                        oi = vec3a(radius, 0.0, 0.0);
+                        di = vec3a(0.0, 1.0 + rng.unit().abs(), 0.0);
+                    }
                     7 if case % 16 == 0 => oi.x = [f32::NAN, INF][case % 32 / 16],
                     _ => {}
                 }
@@ -803,6 +880,65 @@ mod tests {
             }
         }
         assert!(hits > 10_000, "{hits}");
+    }
+
+    /// `plane8` and `quad8` against `plane` and `quad`, lane by lane, bit
+    /// for bit: rays toward and away from the plane, parallel to it, in it,
+    /// from behind, through the rectangle's edges, finite `t_max`, NaN and
+    /// infinite input.
+    #[test]
+    fn plane_and_quad_eight_lanes_agree_with_one_ray_bit_for_bit() {
+        let mut rng = Stream(0x0bad_cafe);
+        let (mut plane_hits, mut quad_hits, mut quad_misses) = (0, 0, 0);
+        for case in 0..20_000 {
+            let (hx, hz) = (0.1 + rng.unit().abs() * 5.0, 0.1 + rng.unit().abs() * 5.0);
+            let mut o = [[0.0f32; 8]; 3];
+            let mut d = [[0.0f32; 8]; 3];
+            let mut t_max = [INF; 8];
+            for i in 0..8 {
+                let k = (case + i) % 8;
+                let mut oi = vec3a(rng.unit() * 8.0, rng.unit() * 4.0, rng.unit() * 8.0);
+                let mut di = vec3a(rng.unit(), rng.unit(), rng.unit());
+                match k {
+                    0 => di.y = 0.0,
+                    1 => (oi.y, di.y) = (0.0, -0.0),
+                    2 => t_max[i] = rng.unit().abs() * 6.0,
+                    3 => {
+                        // Aimed at a corner or an edge of the rectangle.
+                        let target =
+                            vec3a(hx * rng.unit().signum(), 0.0, hz * (case % 3) as f32 / 2.0);
+                        di = target - oi;
+                    }
+                    4 if case % 8 == 0 => oi.z = [f32::NAN, INF, -INF][case % 24 / 8],
+                    5 if case % 8 == 0 => di.x = [f32::NAN, INF, -INF][case % 24 / 8],
+                    _ => {}
+                }
+                for a in 0..3 {
+                    o[a][i] = oi[a];
+                    d[a][i] = di[a];
+                }
+            }
+            let lanes = (rng.next() & 0xff) as u8 | 1;
+            let (pf, pt) = plane8(&o, &d, lanes, &t_max);
+            let (qf, qt) = quad8(&o, &d, lanes, hx, hz, &t_max);
+            for i in 0..8 {
+                let oi = vec3a(o[0][i], o[1][i], o[2][i]);
+                let di = vec3a(d[0][i], d[1][i], d[2][i]);
+                let on = lanes & (1 << i) != 0;
+                let single_plane = plane(oi, di, t_max[i]).filter(|_| on).map(f32::to_bits);
+                let single_quad = quad(oi, di, hx, hz, t_max[i])
+                    .filter(|_| on)
+                    .map(f32::to_bits);
+                let packet_plane = (pf & (1 << i) != 0).then_some(pt[i].to_bits());
+                let packet_quad = (qf & (1 << i) != 0).then_some(qt[i].to_bits());
+                assert_eq!(packet_plane, single_plane, "case {case} lane {i}");
+                assert_eq!(packet_quad, single_quad, "case {case} lane {i}");
+                plane_hits += single_plane.is_some() as u32;
+                quad_hits += single_quad.is_some() as u32;
+                quad_misses += (single_plane.is_some() && single_quad.is_none()) as u32;
+            }
+        }
+        assert!(plane_hits > 10_000 && quad_hits > 5_000 && quad_misses > 5_000);
     }
 
     /// [`sphere8`] built for AVX2 and FMA, as the packet kernels run it.

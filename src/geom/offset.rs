@@ -89,6 +89,60 @@ impl RayTransform {
         }
     }
 
+    /// [`ray`](Self::ray) for eight rays in structure-of-arrays lanes
+    /// (`o[axis][lane]`): the new origins, directions and parameter shifts,
+    /// lane for lane [`ray`](Self::ray)'s, bit for bit. A translation is
+    /// applied to all eight lanes at once (each line of [`ray`](Self::ray)'s
+    /// shortcut, in the same order, one lane-wise loop); any other transform
+    /// ray by ray.
+    #[inline(always)]
+    pub fn ray8(&self, o: &[[f32; 8]; 3], d: &[[f32; 8]; 3]) -> Rays8Moved {
+        let mut out = Rays8Moved::default();
+        if !self.translation_only {
+            for i in 0..8 {
+                let (o2, d2, dt) = self.ray(
+                    Vec3A::new(o[0][i], o[1][i], o[2][i]),
+                    Vec3A::new(d[0][i], d[1][i], d[2][i]),
+                );
+                for a in 0..3 {
+                    out.o[a][i] = o2[a];
+                    out.d[a][i] = d2[a];
+                }
+                out.dt[i] = dt;
+            }
+            return out;
+        }
+        let t = self.affine.translation;
+        // `identity_times`, lane by lane: `v` where all three components
+        // have their sign bit set, else `v + 0.0`.
+        let all_negative = |v: &[[f32; 8]; 3], i: usize| {
+            (v[0][i].to_bits() & v[1][i].to_bits() & v[2][i].to_bits()) >> 31 != 0
+        };
+        for i in 0..8 {
+            let (o_neg, d_neg) = (all_negative(o, i), all_negative(d, i));
+            let mut err = [0.0f32; 3];
+            for a in 0..3 {
+                let oi = if o_neg { o[a][i] } else { o[a][i] + 0.0 };
+                out.o[a][i] = oi + t[a];
+                // `point_with_error` with a zero error in: the error of
+                // `|o|` (never all negative) plus the translation's.
+                err[a] = (gamma(3) + 1.0) * 0.0 + gamma(3) * ((o[a][i].abs() + 0.0) + t[a].abs());
+                out.d[a][i] = if d_neg { d[a][i] } else { d[a][i] + 0.0 };
+            }
+            // `finish_ray`.
+            let (dx, dy, dz) = (out.d[0][i], out.d[1][i], out.d[2][i]);
+            let len2 = dx * dx + dy * dy + dz * dz;
+            let dt = (dx.abs() * err[0] + dy.abs() * err[1] + dz.abs() * err[2]) / len2;
+            let moved = len2 > 0.0;
+            for a in 0..3 {
+                let shifted = out.o[a][i] + out.d[a][i] * dt;
+                out.o[a][i] = if moved { shifted } else { out.o[a][i] };
+            }
+            out.dt[i] = if moved { dt } else { 0.0 };
+        }
+        out
+    }
+
     /// [`transform_point_with_error`] by this transform.
     #[inline(always)]
     pub fn point_with_error(&self, p: Vec3A, p_err: Vec3A) -> (Vec3A, Vec3A) {
@@ -102,6 +156,27 @@ impl RayTransform {
         } else {
             transform_point_with_error(&self.affine, p, p_err)
         }
+    }
+}
+
+/// Eight rays moved by [`RayTransform::ray8`]: origins and directions
+/// (`[axis][lane]`) and each lane's parameter shift.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Rays8Moved {
+    pub o: [[f32; 8]; 3],
+    pub d: [[f32; 8]; 3],
+    pub dt: [f32; 8],
+}
+
+impl Rays8Moved {
+    #[inline(always)]
+    pub fn origin(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.o[0][i], self.o[1][i], self.o[2][i])
+    }
+
+    #[inline(always)]
+    pub fn dir(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.d[0][i], self.d[1][i], self.d[2][i])
     }
 }
 
@@ -245,6 +320,51 @@ mod tests {
         }
         // The signs of zeros are what the shortcut has to get right.
         assert!(zeros > 50_000, "{zeros}");
+    }
+
+    #[test]
+    fn eight_lanes_move_rays_as_one_ray_bit_for_bit() {
+        let mut rng = Rng(0x2545_f491);
+        let mut zeros = 0;
+        for case in 0..40_000 {
+            let t = rng.vec();
+            let m = if case % 4 == 3 {
+                Affine3A::from_scale_rotation_translation(
+                    Vec3::new(3.0, 0.5, 7.0),
+                    Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0),
+                    t.into(),
+                )
+            } else {
+                Affine3A::from_translation(t.into())
+            };
+            let rt = RayTransform::new(m);
+            let (mut o, mut d) = ([[0.0f32; 8]; 3], [[0.0f32; 8]; 3]);
+            for i in 0..8 {
+                let (oi, mut di) = (rng.vec(), rng.vec());
+                if i == 7 {
+                    di = Vec3A::ZERO;
+                }
+                for a in 0..3 {
+                    o[a][i] = oi[a];
+                    d[a][i] = di[a];
+                }
+            }
+            let moved = rt.ray8(&o, &d);
+            for i in 0..8 {
+                let oi = vec3a(o[0][i], o[1][i], o[2][i]);
+                let di = vec3a(d[0][i], d[1][i], d[2][i]);
+                zeros += (di.cmpeq(Vec3A::ZERO).bitmask() != 0) as u32;
+                let (o1, d1, dt1) = rt.ray(oi, di);
+                let o8 = vec3a(moved.o[0][i], moved.o[1][i], moved.o[2][i]);
+                let d8 = vec3a(moved.d[0][i], moved.d[1][i], moved.d[2][i]);
+                assert_eq!(
+                    (bits(o8), bits(d8), moved.dt[i].to_bits()),
+                    (bits(o1), bits(d1), dt1.to_bits()),
+                    "case {case} lane {i}: t {t} o {oi} d {di}"
+                );
+            }
+        }
+        assert!(zeros > 100_000, "{zeros}");
     }
 
     #[test]

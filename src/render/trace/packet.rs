@@ -14,10 +14,15 @@
 //! enter are tested lane by lane. A child is visited with the lanes that
 //! hit it, nearest first by the leading lane's entry distance; a lane leaves the packet when its
 //! any-hit query is answered, and a stacked node is re-culled against each
-//! lane's current best on the way out. Triangles and spheres are tested
-//! eight lanes at a time with the one-ray tests' arithmetic per lane
-//! ([`intersect::triangle8`], [`intersect::sphere8`]), so a lane's hits are
-//! the single-ray kernel's hits, bit for bit.
+//! lane's current best on the way out. Triangles, spheres, quads and planes
+//! are tested eight lanes at a time with the one-ray tests' arithmetic per
+//! lane ([`intersect::triangle8`], [`intersect::sphere8`],
+//! [`intersect::quad8`], [`intersect::plane8`]), and a packet enters an
+//! instance placed by a translation eight lanes at once
+//! ([`RayTransform::ray8`]), so a lane's hits are the single-ray kernel's
+//! hits, bit for bit.
+//!
+//! [`RayTransform::ray8`]: crate::geom::offset::RayTransform::ray8
 //!
 //! Rays that part ways leave the packet: a node that at most
 //! `LANE_WALK_MAX` (two) lanes reach is walked by each of them alone, with the
@@ -83,10 +88,19 @@ struct Packet {
 }
 
 impl Packet {
+    /// Puts ray `o + t d` in lane `i`, prepared for box and triangle tests.
     #[inline(always)]
     fn set(&mut self, i: usize, o: Vec3A, d: Vec3A, cull: f32) {
-        let b = BoxRay::new(o, d, cull);
+        self.set_boxes_only(i, o, d, cull);
         self.r.set(i, o, d);
+    }
+
+    /// Puts ray `o + t d` in lane `i`, prepared for box tests alone: a
+    /// render-space ray of the instance layer, which tests no triangle.
+    #[inline(always)]
+    fn set_boxes_only(&mut self, i: usize, o: Vec3A, d: Vec3A, cull: f32) {
+        let b = BoxRay::new(o, d, cull);
+        self.r.set_ray(i, o, d);
         for a in 0..3 {
             self.inv[a][i] = b.inv_dir[a];
         }
@@ -662,7 +676,7 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
     for i in 0..n {
         let (o, d) = (rays.origin(first + i), rays.direction(first + i));
         if valid_ray(o, d) {
-            p.set(i, o, d, rays.t_max()[first + i]);
+            p.set_boxes_only(i, o, d, rays.t_max()[first + i]);
             active |= 1 << i;
         }
     }
@@ -670,21 +684,28 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
     (p, active)
 }
 
-/// The `lanes` of render-space packet `world` in `inst`'s local frame, as
-/// [`Instance::to_local`] moves each ray, and each lane's parameter shift.
+/// Which of the `lanes` of render-space packet `world` hit the analytic
+/// instance `inst` (a sphere, quad or plane; a mesh instance has none of
+/// these hits), each within what ranks no worse than a hit at `t[i]`, and
+/// each one's render-space `t`: lane for lane [`intersect_instance`]'s
+/// answer, bit for bit, from the same transform
+/// ([`RayTransform::ray8`](crate::geom::offset::RayTransform::ray8)), bound
+/// and shape test ([`intersect::sphere8`], [`intersect::quad8`],
+/// [`intersect::plane8`]), eight lanes at once.
 #[inline(always)]
-fn local_rays(inst: &Instance, world: &Packet, lanes_in: u8) -> (Rays8, F8) {
-    let mut local = Rays8::default();
-    let mut dt = [0.0f32; LANES];
-    for i in lanes(lanes_in) {
-        let (ol, dl, s) = inst.to_local.ray(world.origin(i), world.dir(i));
-        for a in 0..3 {
-            local.o[a][i] = ol[a];
-            local.d[a][i] = dl[a];
+fn analytic_hits(inst: &Instance, world: &Packet, lanes: u8, t: &F8) -> (u8, F8) {
+    let local = inst.to_local.ray8(&world.r.o, &world.r.d);
+    let bound: F8 = std::array::from_fn(|i| local_bound(t[i], local.dt[i]));
+    let (o, d) = (&local.o, &local.d);
+    let (found, t_local) = match inst.shape {
+        InstanceShape::Sphere { radius } => intersect::sphere8(o, d, lanes, radius, &bound),
+        InstanceShape::Quad { half_x, half_z } => {
+            intersect::quad8(o, d, lanes, half_x, half_z, &bound)
         }
-        dt[i] = s;
-    }
-    (local, dt)
+        InstanceShape::Plane => intersect::plane8(o, d, lanes, &bound),
+        InstanceShape::Mesh(_) => (0, [0.0; LANES]),
+    };
+    (found, std::array::from_fn(|i| t_local[i] + local.dt[i]))
 }
 
 /// The instance layer of a closest-hit packet: each lane's best hit so
@@ -730,20 +751,10 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
         let inst = &scene.instances[ii as usize];
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
-            InstanceShape::Sphere { radius } => {
-                let (local, dt) = local_rays(inst, world, hit);
-                let bound = std::array::from_fn(|i| local_bound(self.t[i], dt[i]));
-                let (found, t) = intersect::sphere8(&local.o, &local.d, hit, radius, &bound);
-                for i in lanes(found) {
-                    self.offer(i, ii, Some((t[i] + dt[i], 0, 0.0, 0.0)), world);
-                }
-                return 0;
-            }
             _ => {
-                for i in lanes(hit) {
-                    let (o, d) = (world.origin(i), world.dir(i));
-                    let h = intersect_instance(scene, inst, o, d, self.t[i]);
-                    self.offer(i, ii, h, world);
+                let (found, t) = analytic_hits(inst, world, hit, &self.t);
+                for i in lanes(found) {
+                    self.offer(i, ii, Some((t[i], 0, 0.0, 0.0)), world);
                 }
                 return 0;
             }
@@ -752,11 +763,11 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
         let mut local = Packet::default();
         let mut bound = [0.0f32; LANES];
         let mut dt = [0.0f32; LANES];
+        let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
         for i in lanes(hit) {
-            let (ol, dl, s) = inst.to_local.ray(world.origin(i), world.dir(i));
-            local.set(i, ol, dl, 0.0);
-            bound[i] = local_bound(self.t[i], s);
-            dt[i] = s;
+            local.set(i, moved.origin(i), moved.dir(i), 0.0);
+            bound[i] = local_bound(self.t[i], moved.dt[i]);
+            dt[i] = moved.dt[i];
         }
         local.orient(hit);
         let stack = &mut *self.stack;
@@ -792,11 +803,19 @@ fn intersect_packet<const DEFER: bool>(
         key: [0; LANES],
         hits: [Hit::MISS; LANES],
     };
-    for inst in scene.bounded_count..scene.instances.len() as u32 {
-        for i in lanes(active) {
-            let (o, d) = (world.origin(i), world.dir(i));
-            let h = intersect_instance(scene, &scene.instances[inst as usize], o, d, best.t[i]);
-            best.offer(i, inst, h, world);
+    for ii in scene.bounded_count..scene.instances.len() as u32 {
+        let inst = &scene.instances[ii as usize];
+        if let InstanceShape::Mesh(_) = inst.shape {
+            for i in lanes(active) {
+                let (o, d) = (world.origin(i), world.dir(i));
+                let h = intersect_instance(scene, inst, o, d, best.t[i]);
+                best.offer(i, ii, h, world);
+            }
+        } else {
+            let (found, t) = analytic_hits(inst, world, active, &best.t);
+            for i in lanes(found) {
+                best.offer(i, ii, Some((t[i], 0, 0.0, 0.0)), world);
+            }
         }
     }
     for i in lanes(active) {
@@ -821,27 +840,11 @@ impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
         let inst = &scene.instances[scene.tlas.primitive_indices[p as usize] as usize];
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
-            InstanceShape::Sphere { radius } => {
-                let (local, dt) = local_rays(inst, world, hit);
-                let bound = std::array::from_fn(|i| local_bound(self.t_max[i], dt[i]));
-                let (found, t) = intersect::sphere8(&local.o, &local.d, hit, radius, &bound);
-                let mut done = 0;
-                for i in lanes(found) {
-                    if t[i] + dt[i] < self.t_max[i] {
-                        done |= 1 << i;
-                    }
-                }
-                self.blocked |= done;
-                return done;
-            }
             _ => {
-                let mut done = 0;
-                for i in lanes(hit) {
-                    let (o, d) = (world.origin(i), world.dir(i));
-                    if occludes_instance(scene, inst, o, d, self.t_max[i]) {
-                        done |= 1 << i;
-                    }
-                }
+                let (found, t) = analytic_hits(inst, world, hit, &self.t_max);
+                let done = lanes(found)
+                    .filter(|&i| t[i] < self.t_max[i])
+                    .fold(0, |m, i| m | 1 << i);
                 self.blocked |= done;
                 return done;
             }
@@ -849,10 +852,10 @@ impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
         let blas = &scene.meshes[m as usize];
         let mut local = Packet::default();
         let mut tl = [0.0f32; LANES];
+        let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
         for i in lanes(hit) {
-            let (ol, dl, dt) = inst.to_local.ray(world.origin(i), world.dir(i));
-            local.set(i, ol, dl, 0.0);
-            tl[i] = self.t_max[i] - dt;
+            local.set(i, moved.origin(i), moved.dir(i), 0.0);
+            tl[i] = self.t_max[i] - moved.dt[i];
         }
         local.orient(hit);
         let stack = &mut *self.stack;
@@ -886,9 +889,19 @@ fn occluded_packet<const DEFER: bool>(
         blocked: ((1u16 << n) - 1) as u8 & !valid,
     };
     for inst in &scene.instances[scene.bounded_count as usize..] {
-        for i in lanes(valid & !any.blocked) {
-            if occludes_instance(scene, inst, world.origin(i), world.dir(i), any.t_max[i]) {
-                any.blocked |= 1 << i;
+        let open = valid & !any.blocked;
+        if let InstanceShape::Mesh(_) = inst.shape {
+            for i in lanes(open) {
+                if occludes_instance(scene, inst, world.origin(i), world.dir(i), any.t_max[i]) {
+                    any.blocked |= 1 << i;
+                }
+            }
+        } else {
+            let (found, t) = analytic_hits(inst, world, open, &any.t_max);
+            for i in lanes(found) {
+                if t[i] < any.t_max[i] {
+                    any.blocked |= 1 << i;
+                }
             }
         }
     }
