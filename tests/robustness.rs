@@ -529,9 +529,15 @@ fn no_shadow_acne_at_any_scale() {
                     lit += 1;
                     let mut shadowed = true;
                     let mut area = Default::default();
-                    shade(&rs, d, &surf, &mut stats, &mut area, |q| {
-                        shadowed = occluded(&rs, q.origin, q.dir, q.t_max);
-                    });
+                    shade(
+                        &rs,
+                        d,
+                        &surf,
+                        &mut stats,
+                        &mut area,
+                        |q| shadowed = occluded(&rs, q.origin, q.dir, q.t_max),
+                        |_, _, _| {},
+                    );
                     if shadowed {
                         wrong += 1;
                     }

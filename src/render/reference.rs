@@ -9,7 +9,7 @@ use super::camera;
 use super::emitters::AreaScratch;
 use super::film::Film;
 use super::scene::RenderScene;
-use super::shade::{ShadowQuery, SpawnRules, shade, visibility};
+use super::shade::{Secondary, ShadowQuery, SpawnRules, Spawned, shade, visibility};
 use super::stats::RenderStats;
 use super::surface::surface;
 use super::trace::intersect;
@@ -35,10 +35,17 @@ impl Recursion<'_> {
         }
         let s = surface(scene, o, d, &hit);
         let mut queries: Vec<ShadowQuery> = Vec::new();
-        let shaded = shade(scene, d, &s, self.stats, &mut self.area, |q| {
-            queries.push(q)
-        });
-        let mut l = shaded.local;
+        // In `shade`'s order: reflected, refracted, passed.
+        let mut spawned: [Option<(Spawned, Secondary)>; 3] = [None; 3];
+        let mut l = shade(
+            scene,
+            d,
+            &s,
+            self.stats,
+            &mut self.area,
+            |q| queries.push(q),
+            |_, kind, ray| spawned[kind as usize] = Some((kind, ray)),
+        );
         for q in queries {
             let v = visibility(scene, q.origin, q.dir, q.t_max);
             let stats = &mut *self.stats;
@@ -54,12 +61,8 @@ impl Recursion<'_> {
                 l += q.contribution * v;
             }
         }
-        for (ray, refracted) in [
-            (shaded.reflected, false),
-            (shaded.refracted, true),
-            (shaded.passed, true),
-        ] {
-            let Some(ray) = ray else { continue };
+        for (kind, ray) in spawned.into_iter().flatten() {
+            let refracted = kind != Spawned::Reflected;
             let Some(w) = self.rules.admit(&ray, depth, weight, self.stats) else {
                 continue;
             };

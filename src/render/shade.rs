@@ -5,7 +5,7 @@
 //!
 //! [`shade`] computes the local terms, emits one shadow query per light that
 //! can contribute (and `light_samples` per area light, `render::emitters`),
-//! and returns the weighted reflection and refraction rays. [`visibility`]
+//! and then the weighted reflection and refraction rays. [`visibility`]
 //! answers a shadow query, opaque or (opted in) through transmissive
 //! surfaces.
 //! The wave loop and the recursive reference integrator both call it, so they
@@ -87,16 +87,14 @@ impl SpawnRules {
     }
 }
 
-/// What one hit produces besides its shadow queries.
-#[derive(Clone, Copy, Debug)]
-pub struct Shaded {
-    /// Emission and ambient terms.
-    pub local: Vec3,
-    pub reflected: Option<Secondary>,
-    pub refracted: Option<Secondary>,
+/// Which of a hit's secondary rays [`shade`] spawns.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Spawned {
+    Reflected,
+    Refracted,
     /// Through a blended surface: the unbent continuation of the ray, with
     /// weight 1 - alpha (traced in the refraction wave).
-    pub passed: Option<Secondary>,
+    Passed,
 }
 
 /// Relative shortening of a shadow ray towards a point light, so it stops
@@ -104,8 +102,13 @@ pub struct Shaded {
 /// self-intersection epsilon).
 pub(super) const SHADOW_END: f32 = 1.0 - 1e-4;
 
-/// Shades a hit of the unit-direction ray `d`. Calls `shadow` once per light
-/// that can contribute, in light order, then for each area light's samples.
+/// Shades a hit of the unit-direction ray `d`; returns its emission and
+/// ambient terms. Calls `shadow` once per light that can contribute, in
+/// light order, then for each area light's samples; then `spawn` with each
+/// secondary ray of nonzero weight (and `stats`, for the caller's spawn
+/// rules), in the order reflected, refracted, passed. Handing the rays on
+/// as they are made, rather than as a returned set of options, keeps the
+/// wave loop from writing and reading back three rays per hit.
 #[inline]
 pub fn shade(
     scene: &RenderScene,
@@ -114,7 +117,8 @@ pub fn shade(
     stats: &mut RenderStats,
     scratch: &mut AreaScratch,
     mut shadow: impl FnMut(ShadowQuery),
-) -> Shaded {
+    mut spawn: impl FnMut(&mut RenderStats, Spawned, Secondary),
+) -> Vec3 {
     let m = &scene.materials[s.material as usize];
     let front = d.dot(s.ng) < 0.0;
     // Normals facing the side the ray arrived from (two-sided shading).
@@ -251,32 +255,32 @@ pub fn shade(
         kr *= coverage;
         kt *= coverage;
     }
-    let reflected = (kr != Vec3::ZERO).then(|| {
+    if kr != Vec3::ZERO {
         let r = reflect(d, ns);
-        Secondary {
+        let ray = Secondary {
             origin: offset_ray_origin(s.p, s.p_err, s.ng, r),
             dir: r,
             weight: kr,
-        }
-    });
-    let refracted = refracted_dir
-        .filter(|_| kt != Vec3::ZERO)
-        .map(|t| Secondary {
+        };
+        spawn(stats, Spawned::Reflected, ray);
+    }
+    if let Some(t) = refracted_dir.filter(|_| kt != Vec3::ZERO) {
+        let ray = Secondary {
             origin: offset_ray_origin(s.p, s.p_err, s.ng, t),
             dir: t,
             weight: kt,
-        });
-    let passed = (coverage < 1.0).then(|| Secondary {
-        origin: offset_ray_origin(s.p, s.p_err, s.ng, d),
-        dir: d,
-        weight: Vec3::splat(1.0 - coverage),
-    });
-    Shaded {
-        local,
-        reflected,
-        refracted,
-        passed,
+        };
+        spawn(stats, Spawned::Refracted, ray);
     }
+    if coverage < 1.0 {
+        let ray = Secondary {
+            origin: offset_ray_origin(s.p, s.p_err, s.ng, d),
+            dir: d,
+            weight: Vec3::splat(1.0 - coverage),
+        };
+        spawn(stats, Spawned::Passed, ray);
+    }
+    local
 }
 
 /// Most surfaces a transmissive shadow ray crosses before it is taken as

@@ -19,7 +19,7 @@ use super::camera;
 use super::emitters::AreaScratch;
 use super::rays::{HitBatch, RayKind, ShadowBatch, Wave};
 use super::scene::RenderScene;
-use super::shade::{SpawnRules, shade, visibility};
+use super::shade::{SpawnRules, Spawned, shade, visibility};
 use super::stats::RenderStats;
 use super::surface::surface;
 use super::tiles::Tile;
@@ -258,37 +258,41 @@ impl<'a> Stages<'a> {
             };
             let d = wave.rays().direction(i);
             let s = surface(scene, wave.rays().origin(i), d, &hit);
-            let shaded = shade(scene, d, &s, self.stats, area, |q| {
-                let batch = if q.area {
-                    &mut *area_shadows
-                } else {
-                    &mut *shadows
-                };
-                batch.push(q.origin, q.dir, q.t_max, weight * q.contribution, pixel);
-            });
-            self.out[pixel as usize] += weight * shaded.local;
             let depth = wave.depth()[i];
-            // By reference: an array of the three rays themselves was
-            // copied out of `shaded` a hit at a time (0.3% of glass_floor's
-            // instructions).
-            for (ray, kind) in [
-                (&shaded.reflected, RayKind::Reflection),
-                (&shaded.refracted, RayKind::Refraction),
-                (&shaded.passed, RayKind::Refraction),
-            ] {
-                let Some(ray) = ray else { continue };
-                if let Some(w) = self.rules.admit(ray, depth as u32, weight, self.stats) {
-                    next.push(
-                        ray.origin,
-                        ray.dir,
-                        f32::INFINITY,
-                        pixel,
-                        w,
-                        depth + 1,
-                        kind,
-                    );
-                }
-            }
+            let rules = &self.rules;
+            let local = shade(
+                scene,
+                d,
+                &s,
+                self.stats,
+                area,
+                |q| {
+                    let batch = if q.area {
+                        &mut *area_shadows
+                    } else {
+                        &mut *shadows
+                    };
+                    batch.push(q.origin, q.dir, q.t_max, weight * q.contribution, pixel);
+                },
+                |stats, spawned, ray| {
+                    let kind = match spawned {
+                        Spawned::Reflected => RayKind::Reflection,
+                        Spawned::Refracted | Spawned::Passed => RayKind::Refraction,
+                    };
+                    if let Some(w) = rules.admit(&ray, depth as u32, weight, stats) {
+                        next.push(
+                            ray.origin,
+                            ray.dir,
+                            f32::INFINITY,
+                            pixel,
+                            w,
+                            depth + 1,
+                            kind,
+                        );
+                    }
+                },
+            );
+            self.out[pixel as usize] += weight * local;
         }
     }
 
