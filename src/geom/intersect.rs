@@ -82,8 +82,9 @@ pub fn sphere8(
         let s = b[i] / a[i];
         let (cx, cy, cz) = (ox + s * dx, oy + s * dy, oz + s * dz);
         disc[i] = a[i] * (r * r - (cx * cx + cy * cy + cz * cz));
+        // `&` rather than `&&`: every lane's tests, without branches.
         let reach =
-            a[i] > 0.0 && finite(a[i]) && finite(ox) && finite(oy) && finite(oz) && disc[i] >= 0.0;
+            (a[i] > 0.0) & finite(a[i]) & finite(ox) & finite(oy) & finite(oz) & (disc[i] >= 0.0);
         ok[i] = -(reach as i32);
     }
     let reach = sign_mask(&ok) & lanes;
@@ -107,7 +108,7 @@ pub fn sphere8(
             (t0[i], t1[i])
         };
         let t = if t0 > 0.0 { t0 } else { t1 };
-        ok[i] &= -((t > 0.0 && t < t_max[i] as f64) as i32);
+        ok[i] &= -(((t > 0.0) & (t < t_max[i] as f64)) as i32);
         out[i] = t as f32;
     }
     (sign_mask(&ok) & reach, out)
@@ -141,14 +142,14 @@ pub fn plane8(o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], lanes: u8, t_max: &[f32; 8])
     for i in 0..8 {
         let finite = |x: f32| x.abs() < f32::INFINITY;
         let t = -o[1][i] / d[1][i];
-        let hit = t > 0.0
-            && t < t_max[i]
-            && finite(t)
-            && finite(o[0][i])
-            && finite(o[2][i])
-            && finite(d[0][i])
-            && finite(d[1][i])
-            && finite(d[2][i]);
+        let hit = (t > 0.0)
+            & (t < t_max[i])
+            & finite(t)
+            & finite(o[0][i])
+            & finite(o[2][i])
+            & finite(d[0][i])
+            & finite(d[1][i])
+            & finite(d[2][i]);
         ok[i] = -(hit as i32);
         out[i] = t;
     }
@@ -170,7 +171,7 @@ pub fn quad8(
     let mut inside = [0i32; 8];
     for i in 0..8 {
         let (px, pz) = (o[0][i] + t[i] * d[0][i], o[2][i] + t[i] * d[2][i]);
-        inside[i] = -((px.abs() <= hx && pz.abs() <= hz) as i32);
+        inside[i] = -(((px.abs() <= hx) & (pz.abs() <= hz)) as i32);
     }
     (sign_mask(&inside) & found, t)
 }
@@ -353,20 +354,12 @@ impl Rays8 {
     /// Puts ray `o + t d` in lane `i`.
     #[inline(always)]
     pub fn set(&mut self, i: usize, o: Vec3A, d: Vec3A) {
-        self.set_ray(i, o, d);
         let s = Shear::new(d);
-        (self.kz[i], self.sx[i], self.sy[i], self.sz[i]) = (s.kz, s.sx, s.sy, s.sz);
-    }
-
-    /// Puts ray `o + t d` in lane `i` without its shear, for rays that
-    /// meet no [`triangle8`] (those of the instance layer, which meshes
-    /// test in their own frame).
-    #[inline(always)]
-    pub fn set_ray(&mut self, i: usize, o: Vec3A, d: Vec3A) {
         for a in 0..3 {
             self.o[a][i] = o[a];
             self.d[a][i] = d[a];
         }
+        (self.kz[i], self.sx[i], self.sy[i], self.sz[i]) = (s.kz, s.sx, s.sy, s.sz);
     }
 
     #[inline(always)]
@@ -510,7 +503,7 @@ pub fn triangle8(
 
 /// The lanes of `v` whose sign bit is set, as a bit mask.
 #[inline(always)]
-fn sign_mask(v: &[i32; 8]) -> u8 {
+pub fn sign_mask(v: &[i32; 8]) -> u8 {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_castsi128_ps, _mm_loadu_si128, _mm_movemask_ps};

@@ -89,6 +89,30 @@ impl RayTransform {
         }
     }
 
+    /// [`ray`](Self::ray)'s origin and direction for a ray whose parameter
+    /// shift `dt` [`ray`](Self::ray) has already given (a hit records it):
+    /// the same bits, without the error bound and the division that give
+    /// `dt`.
+    #[inline(always)]
+    pub fn ray_shifted(&self, o: Vec3A, d: Vec3A, dt: f32) -> (Vec3A, Vec3A) {
+        let (o2, d2) = if self.translation_only {
+            (
+                identity_times(o) + self.affine.translation,
+                identity_times(d),
+            )
+        } else {
+            (
+                self.affine.transform_point3a(o),
+                self.affine.transform_vector3a(d),
+            )
+        };
+        if d2.length_squared() > 0.0 {
+            (o2 + d2 * dt, d2)
+        } else {
+            (o2, d2)
+        }
+    }
+
     /// [`ray`](Self::ray) for eight rays in structure-of-arrays lanes
     /// (`o[axis][lane]`): the new origins, directions and parameter shifts,
     /// lane for lane [`ray`](Self::ray)'s, bit for bit. A translation is
@@ -320,6 +344,39 @@ mod tests {
         }
         // The signs of zeros are what the shortcut has to get right.
         assert!(zeros > 50_000, "{zeros}");
+    }
+
+    #[test]
+    fn a_known_shift_moves_rays_as_the_full_transform_bit_for_bit() {
+        let mut rng = Rng(0x6a09_e667);
+        for case in 0..100_000 {
+            let t = rng.vec();
+            let m = match case % 3 {
+                0 => Affine3A::from_translation(t.into()),
+                1 => Affine3A::from_scale_rotation_translation(
+                    Vec3::new(0.3, 2.0, 5.0),
+                    Quat::from_euler(glam::EulerRot::XYZ, -0.7, 0.4, 1.3),
+                    t.into(),
+                ),
+                _ => Affine3A::from_scale_rotation_translation(
+                    Vec3::splat(1e-3),
+                    Quat::IDENTITY,
+                    t.into(),
+                ),
+            };
+            let rt = RayTransform::new(m);
+            let (o, mut d) = (rng.vec(), rng.vec());
+            if case % 7 == 0 {
+                d = Vec3A::ZERO;
+            }
+            let (o1, d1, dt) = rt.ray(o, d);
+            let (o2, d2) = rt.ray_shifted(o, d, dt);
+            assert_eq!(
+                (bits(o2), bits(d2)),
+                (bits(o1), bits(d1)),
+                "case {case}: t {t} o {o} d {d}"
+            );
+        }
     }
 
     #[test]

@@ -123,6 +123,24 @@ impl RayBatch {
     pub fn t_max(&self) -> &[f32] {
         &self.t_max[..self.len]
     }
+    /// The origins' columns, x, y and z, one value a ray.
+    #[inline]
+    pub fn origins(&self) -> [&[f32]; 3] {
+        [
+            &self.ox[..self.len],
+            &self.oy[..self.len],
+            &self.oz[..self.len],
+        ]
+    }
+    /// The directions' columns.
+    #[inline]
+    pub fn directions(&self) -> [&[f32]; 3] {
+        [
+            &self.dx[..self.len],
+            &self.dy[..self.len],
+            &self.dz[..self.len],
+        ]
+    }
 }
 
 /// Which wave a ray belongs to, for statistics.

@@ -33,10 +33,10 @@ pub struct Surface {
 pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
     let inst = &scene.instances[hit.instance as usize];
     // The hit's local ray, for the analytic shapes (a triangle's point
-    // comes from its barycentrics).
+    // comes from its barycentrics), moved by the shift the hit kept.
     let local = || {
-        let (ol, dl, dt) = inst.to_local.ray(o, d);
-        (ol, dl, hit.t - dt)
+        let (ol, dl) = inst.to_local.ray_shifted(o, d, hit.u);
+        (ol, dl, hit.t - hit.u)
     };
     let mut slot = 0;
     let mut uv = [Vec2::ZERO; 2];

@@ -68,7 +68,12 @@ pub struct Hit {
     pub instance: u32,
     /// Triangle index in the BLAS's primitive order (0 for analytic shapes).
     pub prim: u32,
-    /// Barycentric weights of vertices 1 and 2 (triangles only).
+    /// Barycentric weights of vertices 1 and 2 (triangles). A sphere's,
+    /// quad's or plane's hit has `v = 0` and keeps in `u` the parameter
+    /// shift of the ray's move into the instance's frame
+    /// ([`RayTransform::ray`](crate::geom::offset::RayTransform::ray)), so
+    /// that hit reconstruction can make the same move without computing it
+    /// again.
     pub u: f32,
     pub v: f32,
 }
@@ -299,13 +304,14 @@ fn intersect_instance(
     let (ol, dl, dt) = inst.to_local.ray(o, d);
     let tl_max = local_bound(t_max, dt);
     let local = match inst.shape {
+        // An analytic shape's hit keeps the transform's shift in `u`.
         InstanceShape::Sphere { radius } => {
-            intersect::sphere(ol, dl, radius, tl_max).map(|t| (t, 0, 0.0, 0.0))
+            intersect::sphere(ol, dl, radius, tl_max).map(|t| (t, 0, dt, 0.0))
         }
         InstanceShape::Quad { half_x, half_z } => {
-            intersect::quad(ol, dl, half_x, half_z, tl_max).map(|t| (t, 0, 0.0, 0.0))
+            intersect::quad(ol, dl, half_x, half_z, tl_max).map(|t| (t, 0, dt, 0.0))
         }
-        InstanceShape::Plane => intersect::plane(ol, dl, tl_max).map(|t| (t, 0, 0.0, 0.0)),
+        InstanceShape::Plane => intersect::plane(ol, dl, tl_max).map(|t| (t, 0, dt, 0.0)),
         InstanceShape::Mesh(m) => {
             let blas = &scene.meshes[m as usize];
             if inst.filtered {

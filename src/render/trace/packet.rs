@@ -46,9 +46,9 @@ use glam::Vec3A;
 use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, le_mask, max, min};
 use super::{
     BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_instance, local_bound,
-    occludes_instance, valid_ray,
+    occludes_instance,
 };
-use crate::geom::intersect::{self, Rays8};
+use crate::geom::intersect::{self, Rays8, sign_mask};
 use crate::geom::prefetch;
 use crate::render::rays::RayBatch;
 use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
@@ -91,16 +91,8 @@ impl Packet {
     /// Puts ray `o + t d` in lane `i`, prepared for box and triangle tests.
     #[inline(always)]
     fn set(&mut self, i: usize, o: Vec3A, d: Vec3A, cull: f32) {
-        self.set_boxes_only(i, o, d, cull);
-        self.r.set(i, o, d);
-    }
-
-    /// Puts ray `o + t d` in lane `i`, prepared for box tests alone: a
-    /// render-space ray of the instance layer, which tests no triangle.
-    #[inline(always)]
-    fn set_boxes_only(&mut self, i: usize, o: Vec3A, d: Vec3A, cull: f32) {
         let b = BoxRay::new(o, d, cull);
-        self.r.set_ray(i, o, d);
+        self.r.set(i, o, d);
         for a in 0..3 {
             self.inv[a][i] = b.inv_dir[a];
         }
@@ -668,17 +660,48 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
 }
 
 /// Up to eight rays of `rays` from `first` (`n` of them) as a packet of
-/// render-space rays; returns it and the lanes that hold a traceable ray.
+/// render-space rays; returns it and the lanes that hold a traceable ray
+/// ([`valid_ray`](super::valid_ray)'s test, lane by lane). Each such lane
+/// holds the ray and its [`BoxRay`] inverse direction and bound, as
+/// [`Packet::set`] puts them (without the triangle shear: render-space
+/// rays meet no triangle, which meshes test in their own frame), and every
+/// other lane is zero. The columns are copied, and the lanes tested and
+/// prepared, eight at a time.
 #[inline(always)]
 fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
     let mut p = Packet::default();
-    let mut active = 0;
-    for i in 0..n {
-        let (o, d) = (rays.origin(first + i), rays.direction(first + i));
-        if valid_ray(o, d) {
-            p.set_boxes_only(i, o, d, rays.t_max()[first + i]);
-            active |= 1 << i;
+    let (o, d) = (rays.origins(), rays.directions());
+    let mut t = [0.0f32; LANES];
+    t[..n].copy_from_slice(&rays.t_max()[first..first + n]);
+    for a in 0..3 {
+        p.r.o[a][..n].copy_from_slice(&o[a][first..first + n]);
+        p.r.d[a][..n].copy_from_slice(&d[a][first..first + n]);
+    }
+    let mut valid = [0i32; LANES];
+    for (i, v) in valid.iter_mut().enumerate() {
+        let finite = |x: f32| x.abs() < f32::INFINITY;
+        let (o, d) = (&p.r.o, &p.r.d);
+        // `&` rather than `&&`: every lane's tests, without branches.
+        let ok = finite(o[0][i])
+            & finite(o[1][i])
+            & finite(o[2][i])
+            & finite(d[0][i])
+            & finite(d[1][i])
+            & finite(d[2][i])
+            & !((d[0][i] == 0.0) & (d[1][i] == 0.0) & (d[2][i] == 0.0));
+        *v = -(ok as i32);
+    }
+    let active = sign_mask(&valid) & ((1u16 << n) - 1) as u8;
+    for (i, &t) in t.iter().enumerate() {
+        let on = active & (1 << i) != 0;
+        for a in 0..3 {
+            let (o, d) = (p.r.o[a][i], p.r.d[a][i]);
+            p.r.o[a][i] = if on { o } else { 0.0 };
+            p.r.d[a][i] = if on { d } else { 0.0 };
+            // `BoxRay::new`: a zero component made +0.0, then inverted.
+            p.inv[a][i] = if on { 1.0 / (d + 0.0) } else { 0.0 };
         }
+        p.cull[i] = if on { t } else { 0.0 };
     }
     p.orient(active);
     (p, active)
@@ -691,9 +714,10 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
 /// answer, bit for bit, from the same transform
 /// ([`RayTransform::ray8`](crate::geom::offset::RayTransform::ray8)), bound
 /// and shape test ([`intersect::sphere8`], [`intersect::quad8`],
-/// [`intersect::plane8`]), eight lanes at once.
+/// [`intersect::plane8`]), eight lanes at once; and each lane's parameter
+/// shift, which the hit keeps (see [`Hit::u`]).
 #[inline(always)]
-fn analytic_hits(inst: &Instance, world: &Packet, lanes: u8, t: &F8) -> (u8, F8) {
+fn analytic_hits(inst: &Instance, world: &Packet, lanes: u8, t: &F8) -> (u8, F8, F8) {
     let local = inst.to_local.ray8(&world.r.o, &world.r.d);
     let bound: F8 = std::array::from_fn(|i| local_bound(t[i], local.dt[i]));
     let (o, d) = (&local.o, &local.d);
@@ -705,7 +729,11 @@ fn analytic_hits(inst: &Instance, world: &Packet, lanes: u8, t: &F8) -> (u8, F8)
         InstanceShape::Plane => intersect::plane8(o, d, lanes, &bound),
         InstanceShape::Mesh(_) => (0, [0.0; LANES]),
     };
-    (found, std::array::from_fn(|i| t_local[i] + local.dt[i]))
+    (
+        found,
+        std::array::from_fn(|i| t_local[i] + local.dt[i]),
+        local.dt,
+    )
 }
 
 /// The instance layer of a closest-hit packet: each lane's best hit so
@@ -752,9 +780,9 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
             _ => {
-                let (found, t) = analytic_hits(inst, world, hit, &self.t);
+                let (found, t, dt) = analytic_hits(inst, world, hit, &self.t);
                 for i in lanes(found) {
-                    self.offer(i, ii, Some((t[i], 0, 0.0, 0.0)), world);
+                    self.offer(i, ii, Some((t[i], 0, dt[i], 0.0)), world);
                 }
                 return 0;
             }
@@ -812,9 +840,9 @@ fn intersect_packet<const DEFER: bool>(
                 best.offer(i, ii, h, world);
             }
         } else {
-            let (found, t) = analytic_hits(inst, world, active, &best.t);
+            let (found, t, dt) = analytic_hits(inst, world, active, &best.t);
             for i in lanes(found) {
-                best.offer(i, ii, Some((t[i], 0, 0.0, 0.0)), world);
+                best.offer(i, ii, Some((t[i], 0, dt[i], 0.0)), world);
             }
         }
     }
@@ -841,7 +869,7 @@ impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
             _ => {
-                let (found, t) = analytic_hits(inst, world, hit, &self.t_max);
+                let (found, t, _) = analytic_hits(inst, world, hit, &self.t_max);
                 let done = lanes(found)
                     .filter(|&i| t[i] < self.t_max[i])
                     .fold(0, |m, i| m | 1 << i);
@@ -897,7 +925,7 @@ fn occluded_packet<const DEFER: bool>(
                 }
             }
         } else {
-            let (found, t) = analytic_hits(inst, world, open, &any.t_max);
+            let (found, t, _) = analytic_hits(inst, world, open, &any.t_max);
             for i in lanes(found) {
                 if t[i] < any.t_max[i] {
                     any.blocked |= 1 << i;
