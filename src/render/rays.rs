@@ -289,12 +289,11 @@ impl Wave {
     pub fn kind(&self) -> &[RayKind] {
         &self.paths.kind[..self.len()]
     }
-    /// Ray `i`'s weight; panics past the wave's length.
+    /// The path weights' columns, red, green and blue, one value a ray.
     #[inline]
-    pub fn weight(&self, i: usize) -> Vec3 {
-        assert!(i < self.len(), "ray {i} of a wave of {}", self.len());
-        let p = &self.paths;
-        Vec3::new(p.weight_r[i], p.weight_g[i], p.weight_b[i])
+    pub fn weights(&self) -> [&[f32]; 3] {
+        let (p, n) = (&self.paths, self.len());
+        [&p.weight_r[..n], &p.weight_g[..n], &p.weight_b[..n]]
     }
 }
 

@@ -13,7 +13,7 @@
 //! a fixed order (wave by wave, ray by ray), so an image is bit-identical
 //! whatever the number of threads.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 
 use super::camera;
 use super::emitters::AreaScratch;
@@ -242,23 +242,31 @@ impl<'a> Stages<'a> {
         shadows.clear();
         area_shadows.clear();
         let scene = self.scene;
-        for i in 0..wave.len() {
-            let pixel = wave.pixel()[i];
-            let weight = wave.weight(i);
-            if hits.instance[i] == NO_HIT {
+        // Every column cut to the wave's length, so that no read in the
+        // loop needs a bounds check of its own.
+        let n = wave.len();
+        let (pixels, depths) = (wave.pixel(), wave.depth());
+        let ([ox, oy, oz], [dx, dy, dz]) = (wave.rays().origins(), wave.rays().directions());
+        let [wr, wg, wb] = wave.weights();
+        let (t, instance, prim) = (&hits.t[..n], &hits.instance[..n], &hits.prim[..n]);
+        let (u, v) = (&hits.u[..n], &hits.v[..n]);
+        for i in 0..n {
+            let pixel = pixels[i];
+            let weight = Vec3::new(wr[i], wg[i], wb[i]);
+            if instance[i] == NO_HIT {
                 self.out[pixel as usize] += weight * scene.background;
                 continue;
             }
             let hit = Hit {
-                t: hits.t[i],
-                instance: hits.instance[i],
-                prim: hits.prim[i],
-                u: hits.u[i],
-                v: hits.v[i],
+                t: t[i],
+                instance: instance[i],
+                prim: prim[i],
+                u: u[i],
+                v: v[i],
             };
-            let d = wave.rays().direction(i);
-            let s = surface(scene, wave.rays().origin(i), d, &hit);
-            let depth = wave.depth()[i];
+            let d = Vec3A::new(dx[i], dy[i], dz[i]);
+            let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, &hit);
+            let depth = depths[i];
             let rules = &self.rules;
             let local = shade(
                 scene,
