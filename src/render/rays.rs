@@ -440,6 +440,10 @@ mod tests {
             }
             assert_eq!((wave.len(), shadows.rays.len()), (n, n));
             assert_eq!(wave.rays.t_max().len(), n);
+            let lengths = |c: [&[f32]; 3]| c.map(<[f32]>::len);
+            assert_eq!(lengths(wave.rays.origins()), [n; 3]);
+            assert_eq!(lengths(wave.rays.directions()), [n; 3]);
+            assert_eq!(lengths(wave.weights()), [n; 3]);
             assert_eq!(
                 (wave.pixel().len(), wave.depth().len(), wave.kind().len()),
                 (n, n, n)
@@ -452,9 +456,14 @@ mod tests {
                 let (o, d, t, p, w, depth, kind) = ray(k);
                 assert_eq!(wave.rays.origin(k), o);
                 assert_eq!(wave.rays.direction(k), d);
+                let [ox, oy, oz] = wave.rays.origins();
+                let [dx, dy, dz] = wave.rays.directions();
+                assert_eq!(Vec3A::new(ox[k], oy[k], oz[k]), o);
+                assert_eq!(Vec3A::new(dx[k], dy[k], dz[k]), d);
                 assert_eq!(wave.rays.t_max()[k], t);
                 assert_eq!(wave.pixel()[k], p);
-                assert_eq!(wave.weight(k), w);
+                let [wr, wg, wb] = wave.weights();
+                assert_eq!(Vec3::new(wr[k], wg[k], wb[k]), w);
                 assert_eq!(wave.depth()[k], depth);
                 assert_eq!(wave.kind()[k], kind);
                 assert_eq!(shadows.rays.origin(k), d);
@@ -473,7 +482,9 @@ mod tests {
             assert_eq!(wave.rays.direction(k), Vec3A::new(k as f32, 1.0, 0.0));
             assert_eq!(wave.rays.t_max()[k], f32::INFINITY);
             assert_eq!((wave.pixel()[k], wave.depth()[k]), (k as u32, 0));
-            assert_eq!((wave.weight(k), wave.kind()[k]), (w, RayKind::Camera));
+            let [wr, wg, wb] = wave.weights();
+            assert_eq!(Vec3::new(wr[k], wg[k], wb[k]), w);
+            assert_eq!(wave.kind()[k], RayKind::Camera);
         }
     }
 }
