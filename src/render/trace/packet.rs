@@ -659,23 +659,38 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
     }
 }
 
-/// Up to eight rays of `rays` from `first` (`n` of them) as a packet of
-/// render-space rays; returns it and the lanes that hold a traceable ray
+/// Column `src`'s entries `first..first + n` (`n <= 8`) as lanes, zero
+/// past `n`. A full group is copied as one fixed-size block (vector moves;
+/// a slice copy of run-time length is a call to `memcpy`).
+#[inline(always)]
+fn column(src: &[f32], first: usize, n: usize) -> F8 {
+    let mut c = [0.0; LANES];
+    if n == LANES {
+        c.copy_from_slice(&src[first..first + LANES]);
+    } else {
+        c[..n].copy_from_slice(&src[first..first + n]);
+    }
+    c
+}
+
+/// Up to eight rays of `rays` from `first` (`n` of them) as the packet of
+/// render-space rays `p`, every field of it written (the packet is reused
+/// from group to group: built in place, it is not copied out as a return
+/// value); returns the lanes that hold a traceable ray
 /// ([`valid_ray`](super::valid_ray)'s test, lane by lane). Each such lane
 /// holds the ray and its [`BoxRay`] inverse direction and bound, as
 /// [`Packet::set`] puts them (without the triangle shear: render-space
 /// rays meet no triangle, which meshes test in their own frame), and every
 /// other lane is zero. The columns are copied, and the lanes tested and
-/// prepared, eight at a time.
+/// prepared, eight at a time: the other lanes are cleared by a bit mask
+/// rather than a branch, so that the loops run as vector code.
 #[inline(always)]
-fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
-    let mut p = Packet::default();
+fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
     let (o, d) = (rays.origins(), rays.directions());
-    let mut t = [0.0f32; LANES];
-    t[..n].copy_from_slice(&rays.t_max()[first..first + n]);
+    let t = column(rays.t_max(), first, n);
     for a in 0..3 {
-        p.r.o[a][..n].copy_from_slice(&o[a][first..first + n]);
-        p.r.d[a][..n].copy_from_slice(&d[a][first..first + n]);
+        p.r.o[a] = column(o[a], first, n);
+        p.r.d[a] = column(d[a], first, n);
     }
     let mut valid = [0i32; LANES];
     for (i, v) in valid.iter_mut().enumerate() {
@@ -692,19 +707,23 @@ fn load(rays: &RayBatch, first: usize, n: usize) -> (Packet, u8) {
         *v = -(ok as i32);
     }
     let active = sign_mask(&valid) & ((1u16 << n) - 1) as u8;
-    for (i, &t) in t.iter().enumerate() {
-        let on = active & (1 << i) != 0;
-        for a in 0..3 {
-            let (o, d) = (p.r.o[a][i], p.r.d[a][i]);
-            p.r.o[a][i] = if on { o } else { 0.0 };
-            p.r.d[a][i] = if on { d } else { 0.0 };
+    // All ones in an active lane, zero in the others: `x & keep` is `x`
+    // there and `+0.0` elsewhere.
+    let keep: [u32; LANES] = std::array::from_fn(|i| 0u32.wrapping_sub(u32::from(active >> i & 1)));
+    let sel = |x: f32, i: usize| f32::from_bits(x.to_bits() & keep[i]);
+    for a in 0..3 {
+        for i in 0..LANES {
+            let d = p.r.d[a][i];
+            p.r.o[a][i] = sel(p.r.o[a][i], i);
+            p.r.d[a][i] = sel(d, i);
             // `BoxRay::new`: a zero component made +0.0, then inverted.
-            p.inv[a][i] = if on { 1.0 / (d + 0.0) } else { 0.0 };
+            p.inv[a][i] = sel(1.0 / (d + 0.0), i);
         }
-        p.cull[i] = if on { t } else { 0.0 };
     }
+    p.cull = std::array::from_fn(|i| sel(t[i], i));
+    (p.r.kz, p.r.sx, p.r.sy, p.r.sz) = ([0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     p.orient(active);
-    (p, active)
+    active
 }
 
 /// Which of the `lanes` of render-space packet `world` hit the analytic
@@ -994,8 +1013,9 @@ fn intersect_batch_impl(
     stacks: &mut PacketStacks,
     mut out: impl FnMut(usize, Hit),
 ) {
+    let mut world = Packet::default();
     for (first, n) in groups(range) {
-        let (mut world, active) = load(rays, first, n);
+        let active = load(&mut world, rays, first, n);
         // Rays that part ways walk the BLASes' lower levels lane by lane,
         // all lanes together (`walk_lanes`).
         let hits = if world.uniform || !scene.lane_walks_together {
@@ -1030,8 +1050,9 @@ fn occluded_batch_impl(
     stacks: &mut PacketStacks,
     mut out: impl FnMut(usize, bool),
 ) {
+    let mut world = Packet::default();
     for (first, n) in groups(range) {
-        let (mut world, valid) = load(rays, first, n);
+        let valid = load(&mut world, rays, first, n);
         let blocked = if world.uniform || !scene.lane_walks_together {
             occluded_packet::<false>(scene, &mut world, valid, n, stacks)
         } else {
