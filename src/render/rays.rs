@@ -250,15 +250,15 @@ impl Wave {
         }
         self.rays.len = i + 1;
     }
-    /// Makes this the camera wave: one ray from the camera's origin (the
-    /// render space's) for each `(direction, pixel)`, unbounded, of
-    /// `weight` and depth 0.
-    pub fn camera(&mut self, rays: impl IntoIterator<Item = (Vec3A, u32)>, weight: Vec3) {
-        self.clear();
-        for (d, pixel) in rays {
+    /// Adds camera rays: one from the camera's origin (the render space's)
+    /// in direction `(d[0][i], d[1][i], d[2][i])` for each `pixels[i]`
+    /// (at most eight), unbounded, of `weight` and depth 0.
+    #[inline(always)]
+    pub fn camera8(&mut self, d: &[[f32; 8]; 3], pixels: &[u32], weight: Vec3) {
+        for (i, &pixel) in pixels.iter().enumerate().take(8) {
             self.push(
                 Vec3A::ZERO,
-                d,
+                Vec3A::new(d[0][i], d[1][i], d[2][i]),
                 f32::INFINITY,
                 pixel,
                 weight,
@@ -475,11 +475,20 @@ mod tests {
         }
         // The camera wave: its shared columns, of its length.
         let w = Vec3::splat(0.25);
-        wave.camera((0..5).map(|k| (Vec3A::new(k as f32, 1.0, 0.0), k)), w);
+        wave.clear();
+        let d = [
+            std::array::from_fn(|k| k as f32),
+            [1.0; 8],
+            std::array::from_fn(|k| -(k as f32)),
+        ];
+        wave.camera8(&d, &[0, 1, 2], w);
+        wave.camera8(&d, &[3, 4], w);
         assert_eq!(wave.len(), 5);
         for k in 0..5 {
+            // Each call's lanes from the first, in order.
+            let lane = if k < 3 { k } else { k - 3 } as f32;
             assert_eq!(wave.rays.origin(k), Vec3A::ZERO);
-            assert_eq!(wave.rays.direction(k), Vec3A::new(k as f32, 1.0, 0.0));
+            assert_eq!(wave.rays.direction(k), Vec3A::new(lane, 1.0, -lane));
             assert_eq!(wave.rays.t_max()[k], f32::INFINITY);
             assert_eq!((wave.pixel()[k], wave.depth()[k]), (k as u32, 0));
             let [wr, wg, wb] = wave.weights();

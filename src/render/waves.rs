@@ -156,12 +156,22 @@ impl<'a> Stages<'a> {
         let inv_h = 1.0 / self.settings.height as f32;
         let sample_weight = Vec3::splat(weight);
         let camera = &self.scene.camera;
-        ws.current.camera(
-            samples
-                .into_iter()
-                .map(|(fx, fy, slot)| (camera::direction(camera, fx, fy, inv_w, inv_h), slot)),
-            sample_weight,
-        );
+        // Camera rays eight at a time (`camera::directions8`).
+        ws.current.clear();
+        let mut points = samples.into_iter();
+        loop {
+            let (mut fx, mut fy, mut slots) = ([0.0; 8], [0.0; 8], [0; 8]);
+            let mut n = 0;
+            for (x, y, slot) in points.by_ref().take(8) {
+                (fx[n], fy[n], slots[n]) = (x, y, slot);
+                n += 1;
+            }
+            if n == 0 {
+                break;
+            }
+            let d = camera::directions8(camera, &fx, &fy, inv_w, inv_h);
+            ws.current.camera8(&d, &slots[..n], sample_weight);
+        }
         while !ws.current.is_empty() {
             self.stats.waves += 1;
             let Workspace {
