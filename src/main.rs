@@ -182,7 +182,8 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         bar.finish_and_clear();
         f
     };
-    write_image(&frame.film, &args.output, format, settings.look())?;
+    // On the render's workers: the pixels' encoding is spread over them.
+    pool.install(|| write_image(&frame.film, &args.output, format, settings.look()))?;
     if !args.common.quiet {
         eprintln!("{}", frame.summary(&args.output, start.elapsed()));
     }

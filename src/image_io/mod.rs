@@ -10,6 +10,7 @@ use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
 use image::{ImageBuffer, ImageFormat, Rgb};
+use rayon::prelude::*;
 
 use crate::color::{Look, srgb_decode, srgb_encode};
 use crate::error::{Error, Result};
@@ -199,21 +200,16 @@ fn encode_to<W: Write + Seek>(
         _ => (1.0, crate::color::Tonemap::Clamp),
     };
     let (w, h) = (film.width, film.height);
+    let encoded = |v: f32| srgb_encode(curve.apply(v * exposure));
     match format {
-        OutputFormat::Png8 => ImageBuffer::<Rgb<u8>, _>::from_fn(w, h, |x, y| {
-            let c = film.get(x, y) * exposure;
-            Rgb(c
-                .to_array()
-                .map(|v| (srgb_encode(curve.apply(v)) * 255.0 + 0.5) as u8))
-        })
-        .write_to(out, ImageFormat::Png),
-        OutputFormat::Png16 => ImageBuffer::<Rgb<u16>, _>::from_fn(w, h, |x, y| {
-            let c = film.get(x, y) * exposure;
-            Rgb(c
-                .to_array()
-                .map(|v| (srgb_encode(curve.apply(v)) * 65535.0 + 0.5) as u16))
-        })
-        .write_to(out, ImageFormat::Png),
+        OutputFormat::Png8 => {
+            let raw = per_channel(film, |v| (encoded(v) * 255.0 + 0.5) as u8);
+            rgb_image::<u8>(w, h, raw).write_to(out, ImageFormat::Png)
+        }
+        OutputFormat::Png16 => {
+            let raw = per_channel(film, |v| (encoded(v) * 65535.0 + 0.5) as u16);
+            rgb_image::<u16>(w, h, raw).write_to(out, ImageFormat::Png)
+        }
         OutputFormat::Exr | OutputFormat::Hdr => {
             let img =
                 ImageBuffer::<Rgb<f32>, _>::from_fn(w, h, |x, y| Rgb(film.get(x, y).to_array()));
@@ -225,6 +221,33 @@ fn encode_to<W: Write + Seek>(
             img.write_to(out, f)
         }
     }
+}
+
+/// `f` of every channel of `film`, pixel after pixel, row-major; on the
+/// rayon workers, a row at a time (one `powf` a channel is most of an
+/// 8-bit image's writing).
+fn per_channel<T: Copy + Default + Send>(film: &Film, f: impl Fn(f32) -> T + Sync) -> Vec<T> {
+    let mut raw = vec![T::default(); film.pixels.len() * 3];
+    let row = (film.width as usize * 3).max(1);
+    raw.par_chunks_mut(row)
+        .zip(film.pixels.par_chunks(row / 3))
+        .for_each(|(out, pixels)| {
+            for (o, c) in out.chunks_exact_mut(3).zip(pixels) {
+                for (o, v) in o.iter_mut().zip(c.to_array()) {
+                    *o = f(v);
+                }
+            }
+        });
+    raw
+}
+
+/// The `w x h` RGB image of the row-major channels `raw` (as
+/// [`per_channel`] makes them, of the film's size).
+fn rgb_image<T>(w: u32, h: u32, raw: Vec<T>) -> ImageBuffer<Rgb<T>, Vec<T>>
+where
+    Rgb<T>: image::Pixel<Subpixel = T>,
+{
+    ImageBuffer::from_raw(w, h, raw).expect("per_channel makes three channels a pixel")
 }
 
 /// An encoder's error as the user should read it, naming `path`. The
