@@ -128,10 +128,9 @@ impl RayTransform {
                     Vec3A::new(o[0][i], o[1][i], o[2][i]),
                     Vec3A::new(d[0][i], d[1][i], d[2][i]),
                 );
-                for a in 0..3 {
-                    out.o[a][i] = o2[a];
-                    out.d[a][i] = d2[a];
-                }
+                // By component, not `o2[a]`: glam's index is a `match`.
+                [out.o[0][i], out.o[1][i], out.o[2][i]] = [o2.x, o2.y, o2.z];
+                [out.d[0][i], out.d[1][i], out.d[2][i]] = [d2.x, d2.y, d2.z];
                 out.dt[i] = dt;
             }
             return out;
