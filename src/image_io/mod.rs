@@ -228,9 +228,10 @@ fn encode_to<W: Write + Seek>(
 /// 8-bit image's writing).
 fn per_channel<T: Copy + Default + Send>(film: &Film, f: impl Fn(f32) -> T + Sync) -> Vec<T> {
     let mut raw = vec![T::default(); film.pixels.len() * 3];
-    let row = (film.width as usize * 3).max(1);
-    raw.par_chunks_mut(row)
-        .zip(film.pixels.par_chunks(row / 3))
+    // A row of pixels (at least one: a chunk size is never zero).
+    let w = (film.width as usize).max(1);
+    raw.par_chunks_mut(3 * w)
+        .zip(film.pixels.par_chunks(w))
         .for_each(|(out, pixels)| {
             for (o, c) in out.chunks_exact_mut(3).zip(pixels) {
                 for (o, v) in o.iter_mut().zip(c.to_array()) {

@@ -809,12 +809,10 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
         let blas = &scene.meshes[m as usize];
         let mut local = Packet::default();
         let mut bound = [0.0f32; LANES];
-        let mut dt = [0.0f32; LANES];
         let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
         for i in lanes(hit) {
             local.set(i, moved.origin(i), moved.dir(i), 0.0);
             bound[i] = local_bound(self.t[i], moved.dt[i]);
-            dt[i] = moved.dt[i];
         }
         local.orient(hit);
         let stack = &mut *self.stack;
@@ -829,7 +827,8 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
             (f.t, f.prim, f.b1, f.b2, f.found)
         };
         for i in lanes(found) {
-            self.offer(i, ii, Some((t[i] + dt[i], prim[i], b1[i], b2[i])), world);
+            let t = t[i] + moved.dt[i];
+            self.offer(i, ii, Some((t, prim[i], b1[i], b2[i])), world);
         }
         0
     }
