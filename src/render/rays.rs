@@ -24,6 +24,18 @@ fn grown(len: usize) -> usize {
     (2 * len).max(64)
 }
 
+/// Writes the first `n` (at most eight) of `v` to `c[first..]`: a full
+/// group as one fixed-size block (vector moves; a copy or fill of run-time
+/// length is a call to `memcpy` or `memset`).
+#[inline(always)]
+fn put8<T: Copy>(c: &mut [T], first: usize, n: usize, v: &[T; 8]) {
+    if n == 8 {
+        c[first..first + 8].copy_from_slice(v);
+    } else {
+        c[first..first + n].copy_from_slice(&v[..n]);
+    }
+}
+
 /// The geometry of a set of rays.
 #[derive(Clone, Debug, Default)]
 pub struct RayBatch {
@@ -252,20 +264,32 @@ impl Wave {
     }
     /// Adds camera rays: one from the camera's origin (the render space's)
     /// in direction `(d[0][i], d[1][i], d[2][i])` for each `pixels[i]`
-    /// (at most eight), unbounded, of `weight` and depth 0.
+    /// (at most eight), unbounded, of `weight` and depth 0, each column
+    /// written as one block ([`put8`]).
     #[inline(always)]
     pub fn camera8(&mut self, d: &[[f32; 8]; 3], pixels: &[u32], weight: Vec3) {
-        for (i, &pixel) in pixels.iter().enumerate().take(8) {
-            self.push(
-                Vec3A::ZERO,
-                Vec3A::new(d[0][i], d[1][i], d[2][i]),
-                f32::INFINITY,
-                pixel,
-                weight,
-                0,
-                RayKind::Camera,
-            );
+        let n = pixels.len().min(8);
+        let first = self.rays.len;
+        if first + n > self.rays.room() {
+            self.grow_to(grown(first + n));
         }
+        let (r, p) = (&mut self.rays, &mut self.paths);
+        let mut lanes = [0; 8];
+        lanes[..n].copy_from_slice(&pixels[..n]);
+        for (c, d) in [&mut r.dx, &mut r.dy, &mut r.dz].into_iter().zip(d) {
+            put8(c, first, n, d);
+        }
+        for c in [&mut r.ox, &mut r.oy, &mut r.oz] {
+            put8(c, first, n, &[0.0; 8]);
+        }
+        put8(&mut r.t_max, first, n, &[f32::INFINITY; 8]);
+        put8(&mut p.pixel, first, n, &lanes);
+        put8(&mut p.weight_r, first, n, &[weight.x; 8]);
+        put8(&mut p.weight_g, first, n, &[weight.y; 8]);
+        put8(&mut p.weight_b, first, n, &[weight.z; 8]);
+        put8(&mut p.depth, first, n, &[0; 8]);
+        put8(&mut p.kind, first, n, &[RayKind::Camera; 8]);
+        r.len = first + n;
     }
     /// The rays. Private, with the shadow batch's, so that rays are added
     /// only with what they carry: every column of a batch has the same
@@ -487,6 +511,36 @@ mod tests {
         for k in 0..5 {
             // Each call's lanes from the first, in order.
             let lane = if k < 3 { k } else { k - 3 } as f32;
+            assert_eq!(wave.rays.origin(k), Vec3A::ZERO);
+            assert_eq!(wave.rays.direction(k), Vec3A::new(lane, 1.0, -lane));
+            assert_eq!(wave.rays.t_max()[k], f32::INFINITY);
+            assert_eq!((wave.pixel()[k], wave.depth()[k]), (k as u32, 0));
+            let [wr, wg, wb] = wave.weights();
+            assert_eq!(Vec3::new(wr[k], wg[k], wb[k]), w);
+            assert_eq!(wave.kind()[k], RayKind::Camera);
+        }
+        // Full groups, over stale rays and past the room the wave had.
+        let mut wave = Wave::default();
+        for k in 0..100 {
+            wave.push(
+                Vec3A::ONE,
+                Vec3A::X,
+                1.0,
+                7,
+                Vec3::ONE,
+                3,
+                RayKind::Reflection,
+            );
+            assert_eq!(wave.len(), k + 1);
+        }
+        wave.clear();
+        let pixels: Vec<u32> = (0..96).collect();
+        for group in pixels.chunks(8) {
+            wave.camera8(&d, group, w);
+        }
+        assert_eq!(wave.len(), 96);
+        for k in 0..96 {
+            let lane = (k % 8) as f32;
             assert_eq!(wave.rays.origin(k), Vec3A::ZERO);
             assert_eq!(wave.rays.direction(k), Vec3A::new(lane, 1.0, -lane));
             assert_eq!(wave.rays.t_max()[k], f32::INFINITY);

@@ -91,17 +91,9 @@ pub fn render_tile(
 ) {
     out.fill(Vec3::ZERO);
     let k = ctx.settings.grid_size();
-    let samples = (0..tile.height).flat_map(move |y| {
-        (0..tile.width).flat_map(move |x| {
-            (0..k * k).map(move |ab| {
-                let (fx, fy) = camera::sample_position(tile.x0 + x, tile.y0 + y, ab % k, ab / k, k);
-                (fx, fy, y * tile.width + x)
-            })
-        })
-    });
     let weight = 1.0 / (k * k) as f32;
     let mut stages = Stages::new(ctx, weight, out, stats);
-    stages.trace_samples(samples, weight, ws, observer);
+    stages.trace_samples(Grid::new(tile, k), weight, ws, observer);
     for p in out.iter_mut() {
         if !p.is_finite() {
             stats.non_finite_pixels += 1;
@@ -122,7 +114,95 @@ pub fn trace_samples(
     out: &mut [Vec3],
     stats: &mut RenderStats,
 ) {
+    let samples = Samples(samples.into_iter());
     Stages::new(ctx, weight, out, stats).trace_samples(samples, weight, ws, &mut NoObserver);
+}
+
+/// Film points `(fx, fy)` (in pixels) and the slots their samples add to,
+/// handed to the wave loop eight at a time.
+trait SampleSource {
+    /// Puts the next samples, up to eight, in the first lanes; returns how
+    /// many (0 once there are none left).
+    fn fill(&mut self, fx: &mut [f32; 8], fy: &mut [f32; 8], slots: &mut [u32; 8]) -> usize;
+}
+
+/// The samples of an iterator.
+struct Samples<I>(I);
+
+impl<I: Iterator<Item = (f32, f32, u32)>> SampleSource for Samples<I> {
+    #[inline]
+    fn fill(&mut self, fx: &mut [f32; 8], fy: &mut [f32; 8], slots: &mut [u32; 8]) -> usize {
+        let mut n = 0;
+        for (x, y, slot) in self.0.by_ref().take(8) {
+            (fx[n], fy[n], slots[n]) = (x, y, slot);
+            n += 1;
+        }
+        n
+    }
+}
+
+/// A tile's samples on the regular k x k sub-pixel grid, pixel by pixel in
+/// rows, each pixel's row by row: [`camera::sample_position`]'s points,
+/// counted out directly rather than through nested iterators (a tenth of
+/// the camera stage's instructions went to those).
+struct Grid {
+    tile: Tile,
+    k: u32,
+    inv_k: f32,
+    /// The next sample: pixel `(x, y)` of the tile, sub-sample `(a, b)`.
+    x: u32,
+    y: u32,
+    a: u32,
+    b: u32,
+}
+
+impl Grid {
+    fn new(tile: Tile, k: u32) -> Self {
+        Self {
+            tile,
+            k,
+            inv_k: 1.0 / k as f32,
+            x: 0,
+            // An empty tile or grid has no samples.
+            y: if tile.width == 0 || k == 0 {
+                tile.height
+            } else {
+                0
+            },
+            a: 0,
+            b: 0,
+        }
+    }
+}
+
+impl SampleSource for Grid {
+    #[inline]
+    fn fill(&mut self, fx: &mut [f32; 8], fy: &mut [f32; 8], slots: &mut [u32; 8]) -> usize {
+        let (tile, k, inv_k) = (self.tile, self.k, self.inv_k);
+        let mut n = 0;
+        while n < 8 && self.y < tile.height {
+            // `camera::sample_position`, with its `1 / k` computed once.
+            let (px, py) = (tile.x0 + self.x, tile.y0 + self.y);
+            fx[n] = px as f32 + (self.a as f32 + 0.5) * inv_k;
+            fy[n] = py as f32 + (self.b as f32 + 0.5) * inv_k;
+            slots[n] = self.y * tile.width + self.x;
+            n += 1;
+            self.a += 1;
+            if self.a == k {
+                self.a = 0;
+                self.b += 1;
+                if self.b == k {
+                    self.b = 0;
+                    self.x += 1;
+                    if self.x == tile.width {
+                        self.x = 0;
+                        self.y += 1;
+                    }
+                }
+            }
+        }
+        n
+    }
 }
 
 /// The stages of one run of the loop, and where they add their results.
@@ -147,7 +227,7 @@ impl<'a> Stages<'a> {
 
     fn trace_samples(
         &mut self,
-        samples: impl IntoIterator<Item = (f32, f32, u32)>,
+        mut samples: impl SampleSource,
         weight: f32,
         ws: &mut Workspace,
         observer: &mut impl WaveObserver,
@@ -158,14 +238,9 @@ impl<'a> Stages<'a> {
         let camera = &self.scene.camera;
         // Camera rays eight at a time (`camera::directions8`).
         ws.current.clear();
-        let mut points = samples.into_iter();
+        let (mut fx, mut fy, mut slots) = ([0.0; 8], [0.0; 8], [0; 8]);
         loop {
-            let (mut fx, mut fy, mut slots) = ([0.0; 8], [0.0; 8], [0; 8]);
-            let mut n = 0;
-            for (x, y, slot) in points.by_ref().take(8) {
-                (fx[n], fy[n], slots[n]) = (x, y, slot);
-                n += 1;
-            }
+            let n = samples.fill(&mut fx, &mut fy, &mut slots);
             if n == 0 {
                 break;
             }
@@ -284,6 +359,7 @@ impl<'a> Stages<'a> {
                 &s,
                 self.stats,
                 area,
+                #[inline(always)]
                 |q| {
                     let batch = if q.area {
                         &mut *area_shadows
@@ -292,6 +368,7 @@ impl<'a> Stages<'a> {
                     };
                     batch.push(q.origin, q.dir, q.t_max, weight * q.contribution, pixel);
                 },
+                #[inline(always)]
                 |stats, spawned, ray| {
                     let kind = match spawned {
                         Spawned::Reflected => RayKind::Reflection,
