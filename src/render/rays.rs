@@ -321,39 +321,6 @@ impl Wave {
     }
 }
 
-/// What the intersect stage fills in, index-aligned with a wave.
-#[derive(Clone, Debug, Default)]
-pub struct HitBatch {
-    pub t: Vec<f32>,
-    /// `u32::MAX` for a miss.
-    pub instance: Vec<u32>,
-    pub prim: Vec<u32>,
-    pub u: Vec<f32>,
-    pub v: Vec<f32>,
-}
-
-impl HitBatch {
-    pub fn with_capacity(n: usize) -> Self {
-        Self {
-            t: Vec::with_capacity(n),
-            instance: Vec::with_capacity(n),
-            prim: Vec::with_capacity(n),
-            u: Vec::with_capacity(n),
-            v: Vec::with_capacity(n),
-        }
-    }
-
-    /// Sizes every column for `n` hits, for the intersect stage to fill by
-    /// index (the new entries' values are placeholders).
-    pub fn resize(&mut self, n: usize) {
-        self.t.resize(n, 0.0);
-        self.instance.resize(n, 0);
-        self.prim.resize(n, 0);
-        self.u.resize(n, 0.0);
-        self.v.resize(n, 0.0);
-    }
-}
-
 /// Shadow rays: an unoccluded one adds its contribution to its pixel.
 #[derive(Clone, Debug, Default)]
 pub struct ShadowBatch {

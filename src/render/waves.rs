@@ -17,7 +17,7 @@ use glam::{Vec3, Vec3A};
 
 use super::camera;
 use super::emitters::AreaScratch;
-use super::rays::{HitBatch, RayKind, ShadowBatch, Wave};
+use super::rays::{RayKind, ShadowBatch, Wave};
 use super::scene::RenderScene;
 use super::shade::{SpawnRules, Spawned, shade, visibility};
 use super::stats::RenderStats;
@@ -31,7 +31,8 @@ use crate::settings::RenderSettings;
 pub struct Workspace {
     current: Wave,
     next: Wave,
-    hits: HitBatch,
+    /// The current wave's hits, index-aligned with it.
+    hits: Vec<Hit>,
     shadows: ShadowBatch,
     /// Shadow rays toward area lights: a wave of their own.
     area_shadows: ShadowBatch,
@@ -44,7 +45,7 @@ impl Workspace {
         Self {
             current: Wave::with_capacity(rays_per_tile),
             next: Wave::with_capacity(rays_per_tile),
-            hits: HitBatch::with_capacity(rays_per_tile),
+            hits: Vec::with_capacity(rays_per_tile),
             shadows: ShadowBatch::with_capacity(rays_per_tile),
             area_shadows: ShadowBatch::default(),
             area: AreaScratch::default(),
@@ -272,24 +273,12 @@ impl<'a> Stages<'a> {
         }
     }
 
-    fn intersect(&mut self, wave: &Wave, hits: &mut HitBatch, stacks: &mut PacketStacks) {
-        // Every ray gets its hit, in order, written by index into slices
-        // (five pushes a hit were a tenth of the stage's samples).
-        hits.resize(wave.len());
-        let HitBatch {
-            t,
-            instance,
-            prim,
-            u,
-            v,
-        } = hits;
-        let (t, instance, prim, u, v) = (
-            &mut t[..],
-            &mut instance[..],
-            &mut prim[..],
-            &mut u[..],
-            &mut v[..],
-        );
+    fn intersect(&mut self, wave: &Wave, hits: &mut Vec<Hit>, stacks: &mut PacketStacks) {
+        // Every ray's hit is written in place, in order, as one record:
+        // five pushes a hit had been a tenth of the stage's samples, and
+        // five columns written by index cost five bounds checks a hit.
+        hits.resize(wave.len(), Hit::MISS);
+        let hits = &mut hits[..];
         for &kind in wave.kind() {
             match kind {
                 RayKind::Camera => self.stats.camera_rays += 1,
@@ -303,13 +292,7 @@ impl<'a> Stages<'a> {
             0..wave.len(),
             stacks,
             #[inline(always)]
-            |i, h| {
-                t[i] = h.t;
-                instance[i] = h.instance;
-                prim[i] = h.prim;
-                u[i] = h.u;
-                v[i] = h.v;
-            },
+            |i, h| hits[i] = h,
         );
     }
 
@@ -318,7 +301,7 @@ impl<'a> Stages<'a> {
     fn shade(
         &mut self,
         wave: &Wave,
-        hits: &HitBatch,
+        hits: &[Hit],
         next: &mut Wave,
         shadows: &mut ShadowBatch,
         area_shadows: &mut ShadowBatch,
@@ -333,24 +316,17 @@ impl<'a> Stages<'a> {
         let (pixels, depths) = (wave.pixel(), wave.depth());
         let ([ox, oy, oz], [dx, dy, dz]) = (wave.rays().origins(), wave.rays().directions());
         let [wr, wg, wb] = wave.weights();
-        let (t, instance, prim) = (&hits.t[..n], &hits.instance[..n], &hits.prim[..n]);
-        let (u, v) = (&hits.u[..n], &hits.v[..n]);
+        let hits = &hits[..n];
         for i in 0..n {
             let pixel = pixels[i];
             let weight = Vec3::new(wr[i], wg[i], wb[i]);
-            if instance[i] == NO_HIT {
+            let hit = &hits[i];
+            if hit.instance == NO_HIT {
                 self.out[pixel as usize] += weight * scene.background;
                 continue;
             }
-            let hit = Hit {
-                t: t[i],
-                instance: instance[i],
-                prim: prim[i],
-                u: u[i],
-                v: v[i],
-            };
             let d = Vec3A::new(dx[i], dy[i], dz[i]);
-            let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, &hit);
+            let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, hit);
             let depth = depths[i];
             let rules = &self.rules;
             let local = shade(
