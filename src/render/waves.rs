@@ -418,3 +418,87 @@ impl<'a> Stages<'a> {
         blocked
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every sample a source hands out, in order.
+    fn drain(mut source: impl SampleSource) -> Vec<(u32, u32, u32)> {
+        let (mut fx, mut fy, mut slots) = ([0.0; 8], [0.0; 8], [0; 8]);
+        let mut all = Vec::new();
+        loop {
+            let n = source.fill(&mut fx, &mut fy, &mut slots);
+            assert!(n <= 8);
+            if n == 0 {
+                return all;
+            }
+            for j in 0..n {
+                all.push((fx[j].to_bits(), fy[j].to_bits(), slots[j]));
+            }
+        }
+    }
+
+    /// The grid gives `camera::sample_position`'s points, bit for bit, in
+    /// the order of the nested loops (rows of pixels, each pixel's grid row
+    /// by row), with each sample's slot in the tile.
+    #[test]
+    fn grid_is_the_nested_loops_of_sample_positions() {
+        let tiles = [
+            Tile {
+                x0: 0,
+                y0: 0,
+                width: 5,
+                height: 3,
+            },
+            Tile {
+                x0: 37,
+                y0: 1021,
+                width: 16,
+                height: 16,
+            },
+            Tile {
+                x0: 3,
+                y0: 4,
+                width: 1,
+                height: 1,
+            },
+            Tile {
+                x0: 3,
+                y0: 4,
+                width: 0,
+                height: 2,
+            },
+            Tile {
+                x0: 3,
+                y0: 4,
+                width: 2,
+                height: 0,
+            },
+        ];
+        for tile in tiles {
+            for k in 0..=4 {
+                let mut want = Vec::new();
+                for y in 0..tile.height {
+                    for x in 0..tile.width {
+                        for ab in 0..k * k {
+                            let (fx, fy) = camera::sample_position(
+                                tile.x0 + x,
+                                tile.y0 + y,
+                                ab % k,
+                                ab / k,
+                                k,
+                            );
+                            want.push((fx.to_bits(), fy.to_bits(), y * tile.width + x));
+                        }
+                    }
+                }
+                assert_eq!(drain(Grid::new(tile, k)), want, "{tile:?}, k = {k}");
+                let listed = want
+                    .iter()
+                    .map(|&(x, y, s)| (f32::from_bits(x), f32::from_bits(y), s));
+                assert_eq!(drain(Samples(listed)), want, "{tile:?}, k = {k}");
+            }
+        }
+    }
+}
