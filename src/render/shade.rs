@@ -129,22 +129,25 @@ pub fn shade(
         AlphaMode::Blend => alpha(m, &s.uv, s.alpha).clamp(0.0, 1.0),
         _ => 1.0,
     };
+    // Colours are worked in `Vec3A`, four lanes, one vector operation
+    // each: the same per-channel rounding as `Vec3`'s three scalar ones.
+    let lanes = Vec3A::from;
     // Emitters emit from their front side only (CONVENTIONS.md).
     let mut local = match &m.emission_texture {
-        _ if !front => Vec3::ZERO,
-        Some(t) if m.emits() => m.emission * t.sample(&s.uv),
-        _ => m.emission,
+        _ if !front => Vec3A::ZERO,
+        Some(t) if m.emits() => lanes(m.emission * t.sample(&s.uv)),
+        _ => lanes(m.emission),
     };
     let area_lit = !scene.area_lights.lights.is_empty();
     let lit = m.is_lit() && (scene.shadows || area_lit);
     let needs_albedo = lit || (m.ambient > 0.0 && scene.ambient_light != Vec3::ZERO);
     let base = if needs_albedo {
-        albedo(scene, m, s)
+        lanes(albedo(scene, m, s))
     } else {
-        Vec3::ZERO
+        Vec3A::ZERO
     };
     if m.ambient > 0.0 {
-        local += m.ambient * base * scene.ambient_light;
+        local += m.ambient * base * lanes(scene.ambient_light);
     }
     if coverage < 1.0 {
         local *= coverage;
@@ -157,14 +160,14 @@ pub fn shade(
                 RenderLight::Directional {
                     direction,
                     irradiance,
-                } => (-direction, f32::INFINITY, -direction, irradiance),
+                } => (-direction, f32::INFINITY, -direction, lanes(irradiance)),
                 RenderLight::Point {
                     position,
                     intensity,
                 } => {
                     let v = position - s.p;
                     let r2 = v.length_squared();
-                    (v * r2.sqrt().recip(), SHADOW_END, v, intensity / r2)
+                    (v * r2.sqrt().recip(), SHADOW_END, v, lanes(intensity) / r2)
                 }
                 RenderLight::Spot {
                     position,
@@ -182,7 +185,7 @@ pub fn shade(
                         stats.shadow_skipped_dark += 1;
                         continue;
                     }
-                    (wi, SHADOW_END, v, intensity * (f * f / r2))
+                    (wi, SHADOW_END, v, lanes(intensity) * (f * f / r2))
                 }
             };
             let cos = ns.dot(wi);
@@ -198,7 +201,8 @@ pub fn shade(
             if coverage < 1.0 {
                 contribution *= coverage;
             }
-            if contribution.max_element() <= 0.0 {
+            // `Vec3`'s maximum: its comparisons, not SSE's `max`.
+            if Vec3::from(contribution).max_element() <= 0.0 {
                 stats.shadow_skipped_dark += 1;
                 continue;
             }
@@ -206,7 +210,7 @@ pub fn shade(
                 origin: offset_ray_origin(s.p, s.p_err, s.ng, wi),
                 dir,
                 t_max,
-                contribution,
+                contribution: contribution.into(),
                 area: false,
             });
         }
@@ -218,7 +222,7 @@ pub fn shade(
             ng,
             ns,
             d,
-            diffuse,
+            diffuse: diffuse.into(),
             specular: m.specular,
             shininess: m.shininess,
             coverage,
@@ -226,8 +230,8 @@ pub fn shade(
         area_light_queries(scene, &hit, stats, scratch, &mut shadow);
     }
 
-    let mut kr = m.reflect;
-    let mut kt = m.transmit;
+    let mut kr = lanes(m.reflect);
+    let mut kt = lanes(m.transmit);
     let mut refracted_dir = None;
     if m.fresnel || m.transmits() {
         // Entering through the outward normal's side, or leaving.
@@ -244,7 +248,7 @@ pub fn shade(
             if !m.fresnel {
                 kr += kt;
             }
-            kt = Vec3::ZERO;
+            kt = Vec3A::ZERO;
         } else if m.fresnel {
             let f = fresnel_dielectric(-d.dot(ns), eta);
             kr *= f;
@@ -255,20 +259,20 @@ pub fn shade(
         kr *= coverage;
         kt *= coverage;
     }
-    if kr != Vec3::ZERO {
+    if kr != Vec3A::ZERO {
         let r = reflect(d, ns);
         let ray = Secondary {
             origin: offset_ray_origin(s.p, s.p_err, s.ng, r),
             dir: r,
-            weight: kr,
+            weight: kr.into(),
         };
         spawn(stats, Spawned::Reflected, ray);
     }
-    if let Some(t) = refracted_dir.filter(|_| kt != Vec3::ZERO) {
+    if let Some(t) = refracted_dir.filter(|_| kt != Vec3A::ZERO) {
         let ray = Secondary {
             origin: offset_ray_origin(s.p, s.p_err, s.ng, t),
             dir: t,
-            weight: kt,
+            weight: kt.into(),
         };
         spawn(stats, Spawned::Refracted, ray);
     }
@@ -280,7 +284,7 @@ pub fn shade(
         };
         spawn(stats, Spawned::Passed, ray);
     }
-    local
+    local.into()
 }
 
 /// Most surfaces a transmissive shadow ray crosses before it is taken as
