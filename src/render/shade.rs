@@ -232,16 +232,14 @@ pub fn shade(
 
     let mut kr = lanes(m.reflect);
     let mut kt = lanes(m.transmit);
+    // `m.transmits()`, from the vector already loaded.
+    let transmits = kt != Vec3A::ZERO;
     let mut refracted_dir = None;
-    if m.fresnel || m.transmits() {
+    if m.fresnel || transmits {
         // Entering through the outward normal's side, or leaving.
         let eta = if front { 1.0 / m.ior } else { m.ior };
-        refracted_dir = if m.transmits() {
-            refract(d, ns, eta)
-        } else {
-            None
-        };
-        if m.transmits() && refracted_dir.is_none() {
+        refracted_dir = if transmits { refract(d, ns, eta) } else { None };
+        if transmits && refracted_dir.is_none() {
             // Total internal reflection: kt's share is reflected (with
             // Fresnel on, F = 1 and the reflection is the tint alone).
             stats.total_internal_reflections += 1;
