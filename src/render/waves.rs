@@ -375,6 +375,7 @@ impl<'a> Stages<'a> {
             return;
         }
         let (out, stats) = (&mut *self.out, &mut *self.stats);
+        let (pixel, contribution) = (shadows.pixel(), shadows.contribution());
         occluded_batch(
             self.scene,
             rays,
@@ -385,7 +386,7 @@ impl<'a> Stages<'a> {
                 if blocked {
                     stats.shadow_occluded += 1;
                 } else {
-                    out[shadows.pixel()[j] as usize] += shadows.contribution()[j];
+                    out[pixel[j] as usize] += contribution[j];
                 }
             },
         );
