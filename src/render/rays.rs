@@ -265,7 +265,7 @@ impl Wave {
     /// Adds camera rays: one from the camera's origin (the render space's)
     /// in direction `(d[0][i], d[1][i], d[2][i])` for each `pixels[i]`
     /// (at most eight), unbounded, of `weight` and depth 0, each column
-    /// written as one block ([`put8`]).
+    /// written as one block (`put8`).
     #[inline(always)]
     pub fn camera8(&mut self, d: &[[f32; 8]; 3], pixels: &[u32], weight: Vec3) {
         let n = pixels.len().min(8);
@@ -472,12 +472,10 @@ mod tests {
             [1.0; 8],
             std::array::from_fn(|k| -(k as f32)),
         ];
-        wave.camera8(&d, &[0, 1, 2], w);
-        wave.camera8(&d, &[3, 4], w);
-        assert_eq!(wave.len(), 5);
-        for k in 0..5 {
-            // Each call's lanes from the first, in order.
-            let lane = if k < 3 { k } else { k - 3 } as f32;
+        // Ray `k` of `wave` is the camera ray of lane `lane` of `d`, for
+        // pixel `k`.
+        let camera_ray = |wave: &Wave, k: usize, lane: usize| {
+            let lane = lane as f32;
             assert_eq!(wave.rays.origin(k), Vec3A::ZERO);
             assert_eq!(wave.rays.direction(k), Vec3A::new(lane, 1.0, -lane));
             assert_eq!(wave.rays.t_max()[k], f32::INFINITY);
@@ -485,6 +483,13 @@ mod tests {
             let [wr, wg, wb] = wave.weights();
             assert_eq!(Vec3::new(wr[k], wg[k], wb[k]), w);
             assert_eq!(wave.kind()[k], RayKind::Camera);
+        };
+        wave.camera8(&d, &[0, 1, 2], w);
+        wave.camera8(&d, &[3, 4], w);
+        assert_eq!(wave.len(), 5);
+        for k in 0..5 {
+            // Each call's lanes from the first, in order.
+            camera_ray(&wave, k, if k < 3 { k } else { k - 3 });
         }
         // Full groups, over stale rays and past the room the wave had.
         let mut wave = Wave::default();
@@ -507,14 +512,7 @@ mod tests {
         }
         assert_eq!(wave.len(), 96);
         for k in 0..96 {
-            let lane = (k % 8) as f32;
-            assert_eq!(wave.rays.origin(k), Vec3A::ZERO);
-            assert_eq!(wave.rays.direction(k), Vec3A::new(lane, 1.0, -lane));
-            assert_eq!(wave.rays.t_max()[k], f32::INFINITY);
-            assert_eq!((wave.pixel()[k], wave.depth()[k]), (k as u32, 0));
-            let [wr, wg, wb] = wave.weights();
-            assert_eq!(Vec3::new(wr[k], wg[k], wb[k]), w);
-            assert_eq!(wave.kind()[k], RayKind::Camera);
+            camera_ray(&wave, k, k % 8);
         }
     }
 }
