@@ -109,10 +109,14 @@ impl Node8 {
         self.imask & (1 << c) == 0
     }
 
-    /// How many child slots are not empty.
+    /// The child slots that are not empty, as a bit mask.
     #[inline(always)]
-    pub fn child_count(&self) -> u32 {
-        self.child_meta.iter().filter(|&&m| m != 0).count() as u32
+    pub fn occupied(&self) -> u8 {
+        let mut m = 0;
+        for (c, &meta) in self.child_meta.iter().enumerate() {
+            m |= u8::from(meta != 0) << c;
+        }
+        m
     }
 
     /// Whether child slot `c` is empty.

@@ -306,19 +306,17 @@ fn walk<const DEFER: bool>(
         let node = &bvh.nodes[e.node as usize];
         // Lanes that share an octant first test the children as one
         // interval, and then only the children it may enter lane by lane.
-        let candidates = if rays.uniform && node.child_count() >= INTERVAL_MIN_CHILDREN {
+        let occupied = node.occupied();
+        let candidates = if rays.uniform && occupied.count_ones() >= INTERVAL_MIN_CHILDREN {
             let far = rays.cull.iter().fold(0.0f32, |a, &b| max(b, a));
-            node.children_hit_interval(rays.interval(), far)
+            node.children_hit_interval(rays.interval(), far) & occupied
         } else {
-            0xff
+            occupied
         };
         let mut inner = [(0.0f32, 0u32, 0u8); 8];
         let mut near = [[0.0f32; LANES]; 8];
         let mut n = 0;
         for c in lanes(candidates) {
-            if node.is_empty(c) {
-                continue;
-            }
             let hit = child_lanes(node, c, rays, &mut near[n]) & m & active;
             if hit == 0 {
                 continue;
