@@ -49,7 +49,13 @@ pub fn directions8(
 /// Film position of sub-pixel sample (a, b) of pixel (x, y) on a k x k grid.
 #[inline]
 pub fn sample_position(x: u32, y: u32, a: u32, b: u32, k: u32) -> (f32, f32) {
-    let inv_k = 1.0 / k as f32;
+    grid_position(x, y, a, b, 1.0 / k as f32)
+}
+
+/// [`sample_position`] with the grid's `1 / k` given, for loops over many
+/// samples of one grid.
+#[inline(always)]
+pub fn grid_position(x: u32, y: u32, a: u32, b: u32, inv_k: f32) -> (f32, f32) {
     (
         x as f32 + (a as f32 + 0.5) * inv_k,
         y as f32 + (b as f32 + 0.5) * inv_k,

@@ -144,8 +144,8 @@ impl<I: Iterator<Item = (f32, f32, u32)>> SampleSource for Samples<I> {
 
 /// A tile's samples on the regular k x k sub-pixel grid, pixel by pixel in
 /// rows, each pixel's row by row: [`camera::sample_position`]'s points,
-/// counted out directly rather than through nested iterators (a tenth of
-/// the camera stage's instructions went to those).
+/// counted out directly (with `1 / k` once) rather than through nested
+/// iterators.
 struct Grid {
     tile: Tile,
     k: u32,
@@ -182,10 +182,8 @@ impl SampleSource for Grid {
         let (tile, k, inv_k) = (self.tile, self.k, self.inv_k);
         let mut n = 0;
         while n < 8 && self.y < tile.height {
-            // `camera::sample_position`, with its `1 / k` computed once.
             let (px, py) = (tile.x0 + self.x, tile.y0 + self.y);
-            fx[n] = px as f32 + (self.a as f32 + 0.5) * inv_k;
-            fy[n] = py as f32 + (self.b as f32 + 0.5) * inv_k;
+            (fx[n], fy[n]) = camera::grid_position(px, py, self.a, self.b, inv_k);
             slots[n] = self.y * tile.width + self.x;
             n += 1;
             self.a += 1;
@@ -275,8 +273,7 @@ impl<'a> Stages<'a> {
 
     fn intersect(&mut self, wave: &Wave, hits: &mut Vec<Hit>, stacks: &mut PacketStacks) {
         // Every ray's hit is written in place, in order, as one record:
-        // five pushes a hit had been a tenth of the stage's samples, and
-        // five columns written by index cost five bounds checks a hit.
+        // one bounds check a hit (five columns had cost five).
         hits.resize(wave.len(), Hit::MISS);
         let hits = &mut hits[..];
         for &kind in wave.kind() {

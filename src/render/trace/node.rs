@@ -112,11 +112,7 @@ impl Node8 {
     /// The child slots that are not empty, as a bit mask.
     #[inline(always)]
     pub fn occupied(&self) -> u8 {
-        let mut m = 0;
-        for (c, &meta) in self.child_meta.iter().enumerate() {
-            m |= u8::from(meta != 0) << c;
-        }
-        m
+        (0..8).fold(0, |m, c| m | (u8::from(!self.is_empty(c)) << c))
     }
 
     /// Whether child slot `c` is empty.
@@ -513,6 +509,7 @@ mod tests {
         for (node, cw) in wide.nodes.iter().zip(&bvh.nodes) {
             for c in 0..8 {
                 assert_eq!(node.is_empty(c), cw.is_child_empty(c));
+                assert_eq!(node.occupied() >> c & 1 == 0, cw.is_child_empty(c));
                 assert_eq!(node.is_leaf(c), cw.is_leaf(c));
                 if cw.is_child_empty(c) {
                 } else if cw.is_leaf(c) {
