@@ -44,10 +44,7 @@ use std::ops::Range;
 use glam::Vec3A;
 
 use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, le_mask, max, min};
-use super::{
-    BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, intersect_instance, local_bound,
-    occludes_instance,
-};
+use super::{BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, local_bound};
 use crate::geom::intersect::{self, Rays8, sign_mask};
 use crate::geom::prefetch;
 use crate::render::rays::RayBatch;
@@ -788,11 +785,12 @@ impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
     }
 }
 
-impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
+impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
+    /// Offers each of the `hit` lanes its closest hit on instance `ii`
+    /// (bounded or not).
     #[inline(always)]
-    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
+    fn visit_instance(&mut self, ii: u32, hit: u8, world: &mut Packet) {
         let scene = self.scene;
-        let ii = scene.tlas.primitive_indices[p as usize];
         let inst = &scene.instances[ii as usize];
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
@@ -801,7 +799,7 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
                 for i in lanes(found) {
                     self.offer(i, ii, Some((t[i], 0, dt[i], 0.0)), world);
                 }
-                return 0;
+                return;
             }
         };
         let blas = &scene.meshes[m as usize];
@@ -828,6 +826,13 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
             let t = t[i] + moved.dt[i];
             self.offer(i, ii, Some((t, prim[i], b1[i], b2[i])), world);
         }
+    }
+}
+
+impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
+    #[inline(always)]
+    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
+        self.visit_instance(self.scene.tlas.primitive_indices[p as usize], hit, world);
         0
     }
 }
@@ -847,20 +852,9 @@ fn intersect_packet<const DEFER: bool>(
         key: [0; LANES],
         hits: [Hit::MISS; LANES],
     };
+    // The instances outside the TLAS (infinite planes) first.
     for ii in scene.bounded_count..scene.instances.len() as u32 {
-        let inst = &scene.instances[ii as usize];
-        if let InstanceShape::Mesh(_) = inst.shape {
-            for i in lanes(active) {
-                let (o, d) = (world.origin(i), world.dir(i));
-                let h = intersect_instance(scene, inst, o, d, best.t[i]);
-                best.offer(i, ii, h, world);
-            }
-        } else {
-            let (found, t, dt) = analytic_hits(inst, world, active, &best.t);
-            for i in lanes(found) {
-                best.offer(i, ii, Some((t[i], 0, dt[i], 0.0)), world);
-            }
-        }
+        best.visit_instance(ii, active, world);
     }
     for i in lanes(active) {
         world.cull[i] = cull(best.t[i]);
@@ -877,11 +871,12 @@ struct AnyInstance<'a, const DEFER: bool> {
     blocked: u8,
 }
 
-impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
+impl<const DEFER: bool> AnyInstance<'_, DEFER> {
+    /// Which of the `hit` lanes instance `inst` (bounded or not) blocks;
+    /// records them in `blocked`.
     #[inline(always)]
-    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
+    fn visit_instance(&mut self, inst: &Instance, hit: u8, world: &mut Packet) -> u8 {
         let scene = self.scene;
-        let inst = &scene.instances[scene.tlas.primitive_indices[p as usize] as usize];
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
             _ => {
@@ -915,6 +910,15 @@ impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
     }
 }
 
+impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
+    #[inline(always)]
+    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
+        let scene = self.scene;
+        let inst = &scene.instances[scene.tlas.primitive_indices[p as usize] as usize];
+        self.visit_instance(inst, hit, world)
+    }
+}
+
 /// Which of rays `first..first + n` (`n <= 8`) are occluded, as a mask, as
 /// one packet.
 #[inline(always)]
@@ -932,21 +936,11 @@ fn occluded_packet<const DEFER: bool>(
         // A ray that cannot be traced delivers no light.
         blocked: ((1u16 << n) - 1) as u8 & !valid,
     };
+    // The instances outside the TLAS (infinite planes) first.
     for inst in &scene.instances[scene.bounded_count as usize..] {
         let open = valid & !any.blocked;
-        if let InstanceShape::Mesh(_) = inst.shape {
-            for i in lanes(open) {
-                if occludes_instance(scene, inst, world.origin(i), world.dir(i), any.t_max[i]) {
-                    any.blocked |= 1 << i;
-                }
-            }
-        } else {
-            let (found, t, _) = analytic_hits(inst, world, open, &any.t_max);
-            for i in lanes(found) {
-                if t[i] < any.t_max[i] {
-                    any.blocked |= 1 << i;
-                }
-            }
+        if open != 0 {
+            any.visit_instance(inst, open, world);
         }
     }
     let active = valid & !any.blocked;
