@@ -9,8 +9,8 @@
 //!   their zeroing at about a fifth of PLOC's time. Advising the large
 //!   blocks onto 2 MiB pages (`MADV_HUGEPAGE`), as Embree's `os_malloc`
 //!   does for its build memory, made the 940k-triangle build 1.24x faster
-//!   on one thread and 1.46x on two (README, "Ray throughput against
-//!   Embree 4").
+//!   on one thread and 1.46x on two (`docs/performance.md`, "Ray
+//!   throughput against Embree 4").
 //! - **Zeroing.** Even on huge pages, the kernel zeroes every page a
 //!   process touches for the first time: `clear_page_erms` was a tenth of
 //!   the samples of a two-thread build. The system allocator hands blocks
