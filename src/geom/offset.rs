@@ -226,15 +226,92 @@ pub fn offset_ray_origin(p: Vec3A, p_err: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A {
     if w.dot(n) < 0.0 {
         offset = -offset;
     }
-    let mut po = p + offset;
+    round_away(p + offset, offset)
+}
+
+/// Each component of `x` one float further toward the side its `offset`
+/// points to: `next_up` where the offset is positive, `next_down` where it
+/// is negative, unchanged where it is zero or NaN.
+#[inline(always)]
+fn round_away(x: Vec3A, offset: Vec3A) -> Vec3A {
+    #[cfg(target_arch = "x86_64")]
+    {
+        round_away_sse2(x, offset)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        round_away_scalar(x, offset)
+    }
+}
+
+/// [`round_away`] component by component, with the standard library's
+/// `next_up` and `next_down`: the definition the SSE2 form is held to.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+#[inline(always)]
+fn round_away_scalar(mut x: Vec3A, offset: Vec3A) -> Vec3A {
     for i in 0..3 {
         if offset[i] > 0.0 {
-            po[i] = po[i].next_up();
+            x[i] = x[i].next_up();
         } else if offset[i] < 0.0 {
-            po[i] = po[i].next_down();
+            x[i] = x[i].next_down();
         }
     }
-    po
+    x
+}
+
+/// [`round_away`] on the three components at once, in SSE2 integer
+/// arithmetic on the floats' bits and without a branch: the same bits as
+/// [`round_away_scalar`] for every input (`tests` check special values and
+/// random bit patterns). The scalar form extracts, tests and reinserts each
+/// component; this is about a third of the instructions, on a step that
+/// every spawned ray and shadow ray takes.
+///
+/// A finite float's bits step by one unit toward or away from zero (away
+/// where the direction of the step and the float's sign agree), with three
+/// exceptions that the standard library defines and that are handled as
+/// selects: a zero of either sign steps to the smallest subnormal of the
+/// step's sign; a NaN stays itself; and a step past an infinity, which the
+/// bit arithmetic would turn into a NaN, leaves it where it is.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn round_away_sse2(x: Vec3A, offset: Vec3A) -> Vec3A {
+    use std::arch::x86_64::*;
+    let (xf, of): (__m128, __m128) = (x.into(), offset.into());
+    // SAFETY: SSE and SSE2 are part of the x86_64 baseline, so every CPU
+    // this code runs on has them; the intrinsics only compute on values in
+    // registers (no memory is read or written).
+    unsafe {
+        let zero = _mm_setzero_ps();
+        // All ones in the components that step up, and in those that step down.
+        let up = _mm_castps_si128(_mm_cmpgt_ps(of, zero));
+        let down = _mm_castps_si128(_mm_cmplt_ps(of, zero));
+        // +1 up, -1 down, 0 for no step.
+        let step = _mm_sub_epi32(down, up);
+        let bits = _mm_castps_si128(xf);
+        // All ones where the sign bit is set: there the step in the bits is
+        // the opposite of the step in value (`(step ^ neg) - neg` negates it).
+        let neg = _mm_srai_epi32::<31>(bits);
+        let stepped = _mm_add_epi32(bits, _mm_sub_epi32(_mm_xor_si128(step, neg), neg));
+        // From a zero: the smallest subnormal, with the step's sign.
+        let magnitude = _mm_and_si128(bits, _mm_set1_epi32(i32::MAX));
+        let at_zero = _mm_cmpeq_epi32(magnitude, _mm_setzero_si128());
+        let tiny = _mm_or_si128(
+            _mm_and_si128(down, _mm_set1_epi32(i32::MIN)),
+            _mm_set1_epi32(1),
+        );
+        let y = _mm_castsi128_ps(_mm_or_si128(
+            _mm_and_si128(at_zero, tiny),
+            _mm_andnot_si128(at_zero, stepped),
+        ));
+        // `x` itself where there is no step, where `x` is a NaN, and where the
+        // step went past an infinity (into a NaN).
+        let still = _mm_castsi128_ps(_mm_cmpeq_epi32(step, _mm_setzero_si128()));
+        let keep = _mm_or_ps(
+            still,
+            _mm_or_ps(_mm_cmpunord_ps(xf, xf), _mm_cmpunord_ps(y, y)),
+        );
+        Vec3A::from(_mm_or_ps(_mm_and_ps(keep, xf), _mm_andnot_ps(keep, y)))
+    }
 }
 
 #[cfg(test)]
@@ -451,5 +528,64 @@ mod tests {
             bits(d_full),
             bits(Affine3A::from_translation(t).transform_vector3a(d))
         );
+    }
+
+    /// The SSE2 rounding step gives the standard library's `next_up` /
+    /// `next_down` bits for every kind of float and offset: zeros of both
+    /// signs, subnormals, the largest finite floats, infinities and NaNs
+    /// (these are where bit arithmetic on floats goes wrong), then random
+    /// bit patterns.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn sse2_rounding_step_is_next_up_and_next_down_bit_for_bit() {
+        let mut specials = vec![
+            0.0f32,
+            f32::from_bits(1),
+            f32::from_bits(2),
+            f32::from_bits(0x007f_ffff),
+            f32::MIN_POSITIVE,
+            1.0,
+            1.5,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NAN,
+            f32::from_bits(0x7f80_0001),
+            f32::from_bits(0x7fff_ffff),
+        ];
+        specials.extend(specials.clone().iter().map(|x| -x));
+        let offsets = [1e-3f32, -1e-3, 0.0, -0.0, f32::NAN, f32::INFINITY, -f32::INFINITY];
+        let same = |x: Vec3A, o: Vec3A| {
+            let (a, b) = (round_away_sse2(x, o), round_away_scalar(x, o));
+            let bits = |v: Vec3A| v.to_array().map(f32::to_bits);
+            assert_eq!(bits(a), bits(b), "x = {x:?}, offset = {o:?}");
+        };
+        for &x in &specials {
+            for &o in &offsets {
+                // Each component on its own, beside ordinary neighbours.
+                same(Vec3A::new(x, 2.0, -3.0), Vec3A::new(o, 1e-3, -1e-3));
+                same(Vec3A::new(-3.0, x, 2.0), Vec3A::new(0.0, o, 1e-3));
+                same(Vec3A::new(2.0, -3.0, x), Vec3A::new(-1e-3, 0.0, o));
+            }
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state as u32
+        };
+        for _ in 0..100_000 {
+            let x = Vec3A::new(
+                f32::from_bits(next()),
+                f32::from_bits(next()),
+                f32::from_bits(next()),
+            );
+            let o = Vec3A::new(
+                f32::from_bits(next()),
+                f32::from_bits(next()),
+                f32::from_bits(next()),
+            );
+            same(x, o);
+        }
     }
 }
