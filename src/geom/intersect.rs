@@ -83,8 +83,13 @@ pub fn sphere8(
         let (cx, cy, cz) = (ox + s * dx, oy + s * dy, oz + s * dz);
         disc[i] = a[i] * (r * r - (cx * cx + cy * cy + cz * cz));
         // `&` rather than `&&`: every lane's tests, without branches.
-        let reach =
-            (a[i] > 0.0) & finite(a[i]) & finite(ox) & finite(oy) & finite(oz) & (disc[i] >= 0.0);
+        // `a - a == 0` is `finite(a)`, as in `plane8`.
+        let reach = (a[i] > 0.0)
+            & (a[i] - a[i] == 0.0)
+            & finite(ox)
+            & finite(oy)
+            & finite(oz)
+            & (disc[i] >= 0.0);
         ok[i] = -(reach as i32);
     }
     let reach = sign_mask(&ok) & lanes;
@@ -142,9 +147,12 @@ pub fn plane8(o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], lanes: u8, t_max: &[f32; 8])
     for i in 0..8 {
         let finite = |x: f32| x.abs() < f32::INFINITY;
         let t = -o[1][i] / d[1][i];
+        // `t - t == 0` is `finite(t)`: written so, the test stays a vector
+        // comparison (the compiler turns `t > 0` and `|t| < INFINITY`
+        // together into a test of `t`'s bits, lane by lane).
         let hit = (t > 0.0)
             & (t < t_max[i])
-            & finite(t)
+            & (t - t == 0.0)
             & finite(o[0][i])
             & finite(o[2][i])
             & finite(d[0][i])
