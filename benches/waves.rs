@@ -57,8 +57,8 @@ fn wave_kinds(c: &mut Criterion) {
             0..batch.len(),
             &mut stacks,
             #[inline(always)]
-            |_, h| {
-                if h.t.is_finite() {
+            |_, hits| {
+                for h in hits.iter().filter(|h| h.t.is_finite()) {
                     sum += h.t
                 }
             },

@@ -108,7 +108,7 @@ pub fn trace_all(scene: &RenderScene, rays: &RayBatch, query: Query) -> u64 {
                     range,
                     &mut stacks,
                     #[inline(always)]
-                    |_, h| hits += h.is_hit() as u64,
+                    |_, h| hits += h.iter().filter(|h| h.is_hit()).count() as u64,
                 ),
                 Query::Any => occluded_batch(
                     scene,

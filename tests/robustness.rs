@@ -70,8 +70,9 @@ fn intersect(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     let rays = fan(o, d, t_max);
     let mut stacks = PacketStacks::default();
     let mut lanes = Vec::new();
-    intersect_batch(rs, &rays, 0..LANES, &mut stacks, |i, h| lanes.push((i, h)));
-    intersect_batch_scalar(rs, &rays, 0..LANES, &mut stacks, |i, h| lanes.push((i, h)));
+    let mut out = |first: usize, h: &[Hit]| lanes.extend((first..).zip(h.iter().copied()));
+    intersect_batch(rs, &rays, 0..LANES, &mut stacks, &mut out);
+    intersect_batch_scalar(rs, &rays, 0..LANES, &mut stacks, &mut out);
     assert_eq!(lanes.len(), 2 * LANES);
     for (i, p) in lanes {
         let single = intersect_scalar(rs, rays.origin(i), rays.direction(i), t_max);
@@ -107,12 +108,9 @@ fn scattered(rs: &RenderScene, together: &RenderScene, o: Vec3A, d: Vec3A) {
     for scene in [rs, together] {
         let mut hits = Vec::new();
         let mut blocked = Vec::new();
-        intersect_batch(scene, &rays, 0..LANES, &mut stacks, |i, h| {
-            hits.push((i, h))
-        });
-        intersect_batch_scalar(scene, &rays, 0..LANES, &mut stacks, |i, h| {
-            hits.push((i, h))
-        });
+        let mut out = |first: usize, h: &[Hit]| hits.extend((first..).zip(h.iter().copied()));
+        intersect_batch(scene, &rays, 0..LANES, &mut stacks, &mut out);
+        intersect_batch_scalar(scene, &rays, 0..LANES, &mut stacks, &mut out);
         occluded_batch(scene, &rays, 0..LANES, &mut stacks, |i, b| {
             blocked.push((i, b))
         });

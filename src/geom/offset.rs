@@ -553,7 +553,15 @@ mod tests {
             f32::from_bits(0x7fff_ffff),
         ];
         specials.extend(specials.clone().iter().map(|x| -x));
-        let offsets = [1e-3f32, -1e-3, 0.0, -0.0, f32::NAN, f32::INFINITY, -f32::INFINITY];
+        let offsets = [
+            1e-3f32,
+            -1e-3,
+            0.0,
+            -0.0,
+            f32::NAN,
+            f32::INFINITY,
+            -f32::INFINITY,
+        ];
         let same = |x: Vec3A, o: Vec3A| {
             let (a, b) = (round_away_sse2(x, o), round_away_scalar(x, o));
             let bits = |v: Vec3A| v.to_array().map(f32::to_bits);

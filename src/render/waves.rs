@@ -23,7 +23,7 @@ use super::shade::{SpawnRules, Spawned, shade, visibility};
 use super::stats::RenderStats;
 use super::surface::surface;
 use super::tiles::Tile;
-use super::trace::packet::{PacketStacks, intersect_batch, occluded_batch};
+use super::trace::packet::{LANES, PacketStacks, intersect_batch, occluded_batch};
 use super::trace::{Hit, NO_HIT};
 use crate::settings::RenderSettings;
 
@@ -272,8 +272,8 @@ impl<'a> Stages<'a> {
     }
 
     fn intersect(&mut self, wave: &Wave, hits: &mut Vec<Hit>, stacks: &mut PacketStacks) {
-        // Every ray's hit is written in place, in order, as one record:
-        // one bounds check a hit (five columns had cost five).
+        // Every ray's hit is written in place, in order, as one record, a
+        // packet's hits at once.
         hits.resize(wave.len(), Hit::MISS);
         let hits = &mut hits[..];
         for &kind in wave.kind() {
@@ -289,7 +289,12 @@ impl<'a> Stages<'a> {
             0..wave.len(),
             stacks,
             #[inline(always)]
-            |i, h| hits[i] = h,
+            |first, h| match <&[Hit; LANES]>::try_from(h) {
+                // A full packet as one fixed-size block (a copy of run-time
+                // length is a call to `memcpy`).
+                Ok(h) => hits[first..first + LANES].copy_from_slice(h),
+                Err(_) => hits[first..first + h.len()].copy_from_slice(h),
+            },
         );
     }
 

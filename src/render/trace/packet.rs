@@ -983,8 +983,10 @@ fn groups(range: Range<usize>) -> impl Iterator<Item = (usize, usize)> {
 }
 
 dispatched! {
-    /// The closest hit of every ray of `rays[range]`, in order, through `out(i, hit)`:
-    /// each group of eight consecutive rays goes as a packet. The hits are
+    /// The closest hit of every ray of `rays[range]`, in order: each group
+    /// of eight consecutive rays (fewer at the end) goes as a packet, and
+    /// `out(first, hits)` receives the hits of rays `first..first +
+    /// hits.len()` at once. The hits are
     /// [`super::intersect`](fn@super::intersect)'s, bit for bit.
     /// Dispatched at run time like it.
     pub fn intersect_batch / intersect_batch_avx2 / intersect_batch_scalar(
@@ -992,7 +994,7 @@ dispatched! {
         rays: &RayBatch,
         range: Range<usize>,
         stacks: &mut PacketStacks,
-        out: impl FnMut(usize, Hit),
+        out: impl FnMut(usize, &[Hit]),
     ) => intersect_batch_impl
 }
 
@@ -1002,7 +1004,7 @@ fn intersect_batch_impl(
     rays: &RayBatch,
     range: Range<usize>,
     stacks: &mut PacketStacks,
-    mut out: impl FnMut(usize, Hit),
+    mut out: impl FnMut(usize, &[Hit]),
 ) {
     let mut world = Packet::default();
     for (first, n) in groups(range) {
@@ -1014,9 +1016,7 @@ fn intersect_batch_impl(
         } else {
             intersect_packet_together(scene, &mut world, active, stacks)
         };
-        for (i, h) in hits[..n].iter().enumerate() {
-            out(first + i, *h);
-        }
+        out(first, &hits[..n]);
     }
 }
 
