@@ -310,11 +310,17 @@ fn walk<const DEFER: bool>(
         } else {
             occupied
         };
-        let mut inner = [(0.0f32, 0u32, 0u8); 8];
-        let mut near = [[0.0f32; LANES]; 8];
+        // The inner children hit go on the stack as they are found, each
+        // with its leading lane's entry distance in `keys`, and are then
+        // put in order there: no list of them to fill first (clearing one
+        // for each node had been a tenth of the classic scene's packet
+        // walk, whose one TLAS node has only leaves).
+        let base = stack.len();
+        let mut keys = [0.0f32; 8];
         let mut n = 0;
         for c in lanes(candidates) {
-            let hit = child_lanes(node, c, rays, &mut near[n]) & m & active;
+            let mut t_near = [0.0f32; LANES];
+            let hit = child_lanes(node, c, rays, &mut t_near) & m & active;
             if hit == 0 {
                 continue;
             }
@@ -331,28 +337,27 @@ fn walk<const DEFER: bool>(
                     return;
                 }
             } else {
-                let lead = near[n][hit.trailing_zeros() as usize];
+                keys[n] = t_near[hit.trailing_zeros() as usize];
                 let child = node.child_node_index(c);
                 prefetch(&bvh.nodes[child as usize]);
-                inner[n] = (lead, child, hit);
+                stack.push(Entry {
+                    node: child,
+                    lanes: hit,
+                    t_near,
+                });
                 n += 1;
             }
         }
-        // Push far to near, so the nearest child is walked first.
-        let mut order = [0usize, 1, 2, 3, 4, 5, 6, 7];
+        // Far to near (a stable insertion sort by distance, descending),
+        // so the nearest child is walked first.
+        let pushed = &mut stack[base..];
         for a in 1..n {
             let mut b = a;
-            while b > 0 && inner[order[b - 1]].0 < inner[order[b]].0 {
-                order.swap(b - 1, b);
+            while b > 0 && keys[b - 1] < keys[b] {
+                keys.swap(b - 1, b);
+                pushed.swap(b - 1, b);
                 b -= 1;
             }
-        }
-        for &k in &order[..n] {
-            stack.push(Entry {
-                node: inner[k].1,
-                lanes: inner[k].2,
-                t_near: near[k],
-            });
         }
     }
     if DEFER && alone & active != 0 {
