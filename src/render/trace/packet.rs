@@ -708,8 +708,11 @@ fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
     }
     let active = sign_mask(&valid) & ((1u16 << n) - 1) as u8;
     // All ones in an active lane, zero in the others: `x & keep` is `x`
-    // there and `+0.0` elsewhere.
-    let keep: [u32; LANES] = std::array::from_fn(|i| 0u32.wrapping_sub(u32::from(active >> i & 1)));
+    // there and `+0.0` elsewhere. The lanes' flags are that already (the
+    // lanes past `n` hold a zero direction, so they are not valid): taken
+    // from the bits of `active` instead, they would be extracted one at a
+    // time.
+    let keep: [u32; LANES] = valid.map(|v| v as u32);
     let sel = |x: f32, i: usize| f32::from_bits(x.to_bits() & keep[i]);
     for a in 0..3 {
         for i in 0..LANES {
