@@ -864,9 +864,9 @@ fn intersect_packet<const DEFER: bool>(
     for ii in scene.bounded_count..scene.instances.len() as u32 {
         best.visit_instance(ii, active, world);
     }
-    for i in lanes(active) {
-        world.cull[i] = cull(best.t[i]);
-    }
+    // Every lane at once: an inactive lane was loaded with a zero bound,
+    // which no hit lowered, and `cull(0) = 0` leaves it as it is.
+    world.cull = best.t.map(cull);
     walk::<false>(&scene.tlas, world, active, &mut stacks.tlas, &mut best);
     best.hits
 }
@@ -889,9 +889,11 @@ impl<const DEFER: bool> AnyInstance<'_, DEFER> {
             InstanceShape::Mesh(m) => m,
             _ => {
                 let (found, t, _) = analytic_hits(inst, world, hit, &self.t_max);
-                let done = lanes(found)
-                    .filter(|&i| t[i] < self.t_max[i])
-                    .fold(0, |m, i| m | 1 << i);
+                let mut before = [0i32; LANES];
+                for (b, (t, t_max)) in before.iter_mut().zip(t.iter().zip(&self.t_max)) {
+                    *b = -((t < t_max) as i32);
+                }
+                let done = found & sign_mask(&before);
                 self.blocked |= done;
                 return done;
             }
