@@ -48,6 +48,17 @@ pub struct AreaScratch {
     emitters: Vec<Gathered>,
     /// Samples before their weights are normalised.
     samples: Vec<Pending>,
+    /// The last hit's shadow queries ([`area_light_queries`]).
+    queries: Vec<ShadowQuery>,
+}
+
+impl AreaScratch {
+    /// The shadow queries [`area_light_queries`] made for the last hit, in
+    /// order.
+    #[inline]
+    pub fn queries(&self) -> &[ShadowQuery] {
+        &self.queries
+    }
 }
 
 /// An emitter, or a flat patch of them, that lights the hit.
@@ -171,15 +182,23 @@ fn sample(
     }
 }
 
-/// Emits the area-light shadow queries of `hit`, one call of `shadow` per
-/// ray, lights in order.
+/// Makes the area-light shadow queries of `hit`, one per ray, lights in
+/// order, into `scratch` ([`AreaScratch::queries`]).
+///
+/// They are listed rather than handed to a closure: a closure passed by
+/// reference to a function that is not inlined lives in memory, and the
+/// shading loop then read everything it holds (the wave's columns, among
+/// them) again after every store (3.4% of the classic scene's
+/// instructions, which has no area light at all).
 pub fn area_light_queries(
     scene: &RenderScene,
     hit: &LitHit,
     stats: &mut RenderStats,
     scratch: &mut AreaScratch,
-    shadow: &mut impl FnMut(ShadowQuery),
 ) {
+    let mut queries = std::mem::take(&mut scratch.queries);
+    queries.clear();
+    let shadow = &mut |q| queries.push(q);
     let area = &scene.area_lights;
     let x = hit.p.as_dvec3();
     let n = hit.ns.as_dvec3();
@@ -214,6 +233,7 @@ pub fn area_light_queries(
         }
         trace_samples(scene, light, hit, irradiance, seed, scratch, shadow);
     }
+    scratch.queries = queries;
 }
 
 /// The projected solid angle of a flat patch at `x` when the point sees it

@@ -227,7 +227,10 @@ pub fn shade(
             shininess: m.shininess,
             coverage,
         };
-        area_light_queries(scene, &hit, stats, scratch, &mut shadow);
+        area_light_queries(scene, &hit, stats, scratch);
+        for &q in scratch.queries() {
+            shadow(q);
+        }
     }
 
     let mut kr = lanes(m.reflect);
