@@ -88,11 +88,11 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
         }
     };
     let (p, p_err) = inst.to_world.point_with_error(pl, err_l);
-    let ng = (inst.normal_to_world * ngl).normalize_or_zero();
+    let ng = unit_or_zero(inst.normal_to_world * ngl);
     let ns = match nsl {
         None => ng,
         Some(nsl) => {
-            let ns = (inst.normal_to_world * nsl).normalize_or_zero();
+            let ns = unit_or_zero(inst.normal_to_world * nsl);
             if ns == Vec3A::ZERO {
                 ng
             } else if ns.dot(ng) < 0.0 {
@@ -112,6 +112,22 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
         uv,
         color,
         alpha,
+    }
+}
+
+/// `v.normalize_or_zero()`, bit for bit: glam's reciprocal length, and its
+/// test that the reciprocal is finite and positive written as comparisons
+/// (`r - r == 0` for finiteness), which stay two floating-point
+/// comparisons; glam's `is_finite() && > 0` is compiled to integer
+/// arithmetic on the float's bits.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn unit_or_zero(v: Vec3A) -> Vec3A {
+    let r = v.length_recip();
+    if (r > 0.0) & (r - r == 0.0) {
+        v * r
+    } else {
+        Vec3A::ZERO
     }
 }
 
@@ -176,6 +192,45 @@ fn base_albedo(scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
             let z = scene.origin.z + p.z as f64;
             let cell = floor_i64(x / size).wrapping_add(floor_i64(z / size));
             if cell.rem_euclid(2) == 0 { a } else { b }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `unit_or_zero` is glam's `normalize_or_zero`, bit for bit, where the
+    /// reciprocal length is ordinary, zero (an infinite or overflowing
+    /// length), infinite (a zero or underflowing one) or NaN.
+    #[test]
+    fn unit_or_zero_is_normalize_or_zero_bit_for_bit() {
+        let (inf, nan) = (f32::INFINITY, f32::NAN);
+        let mut cases = vec![
+            Vec3A::ZERO,
+            Vec3A::new(-0.0, 0.0, -0.0),
+            Vec3A::new(1e-30, 0.0, 0.0),
+            Vec3A::new(1e-20, -3e-21, 2e-22),
+            Vec3A::new(3e38, 3e38, 0.0),
+            Vec3A::new(1e19, 1e19, 1e19),
+            Vec3A::new(inf, 0.0, 1.0),
+            Vec3A::new(nan, 1.0, 0.0),
+            Vec3A::new(0.3, -0.8, 0.52),
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..10_000 {
+            let mut c = [0.0f32; 3];
+            for x in &mut c {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                *x = f32::from_bits(state as u32);
+            }
+            cases.push(Vec3A::from_array(c));
+        }
+        for v in cases {
+            let bits = |v: Vec3A| v.to_array().map(f32::to_bits);
+            assert_eq!(bits(unit_or_zero(v)), bits(v.normalize_or_zero()), "{v:?}");
         }
     }
 }
