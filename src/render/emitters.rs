@@ -186,10 +186,10 @@ fn sample(
 /// order, into `scratch` ([`AreaScratch::queries`]).
 ///
 /// They are listed rather than handed to a closure: a closure passed by
-/// reference to a function that is not inlined lives in memory, and the
-/// shading loop then read everything it holds (the wave's columns, among
-/// them) again after every store (3.4% of the classic scene's
-/// instructions, which has no area light at all).
+/// reference to a function that is not inlined has to live in memory, and
+/// the shading loop then read what it holds (the batches it pushes to)
+/// from there again and again. Listing them took 2% off the classic
+/// scene's instructions, though it has no area light at all.
 pub fn area_light_queries(
     scene: &RenderScene,
     hit: &LitHit,

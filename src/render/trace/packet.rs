@@ -312,9 +312,10 @@ fn walk<const DEFER: bool>(
         };
         // The inner children hit go on the stack as they are found, each
         // with its leading lane's entry distance in `keys`, and are then
-        // put in order there: no list of them to fill first (clearing one
-        // for each node had been a tenth of the classic scene's packet
-        // walk, whose one TLAS node has only leaves).
+        // put in order there: no lists of them to fill first (clearing
+        // those for each node had been 4% of the classic scene's
+        // closest-hit packet instructions, where the one TLAS node has
+        // only leaves).
         let base = stack.len();
         let mut keys = [0.0f32; 8];
         let mut n = 0;
