@@ -263,8 +263,9 @@ fn round_away_scalar(mut x: Vec3A, offset: Vec3A) -> Vec3A {
 /// arithmetic on the floats' bits and without a branch: the same bits as
 /// [`round_away_scalar`] for every input (`tests` check special values and
 /// random bit patterns). The scalar form extracts, tests and reinserts each
-/// component; this is about a third of the instructions, on a step that
-/// every spawned ray and shadow ray takes.
+/// component, on a step that every spawned ray and shadow ray takes; this
+/// form took 1.8% off the classic scene's instructions (callgrind, 834.0 M
+/// to 819.2 M) and about as much off its time.
 ///
 /// A finite float's bits step by one unit toward or away from zero (away
 /// where the direction of the step and the float's sign agree), with three
