@@ -22,6 +22,19 @@ pub fn difference_of_products(a: f32, b: f32, c: f32, d: f32) -> f32 {
     dop + err
 }
 
+/// Whether `x` is finite, as `x - x == 0`: zero for every finite `x`, NaN
+/// for an infinity or a NaN. It stays one floating-point comparison, where
+/// `x > 0 && x.is_finite()` (or `|x| < inf`) is merged by the compiler into
+/// integer arithmetic on `x`'s bits, made lane by lane in scalar code in the
+/// eight-lane loops.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+pub fn finite_by_difference<T: Copy + PartialEq + Default + std::ops::Sub<Output = T>>(
+    x: T,
+) -> bool {
+    x - x == T::default()
+}
+
 /// `x.floor() as i64`, without a call: the x86-64 baseline has no
 /// rounding instruction, so `floor` is a libm call there. Truncation and one
 /// correction give the same integer for every `x`, NaN (0) and values past

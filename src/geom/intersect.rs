@@ -8,7 +8,7 @@
 
 use glam::{DVec3, Vec3A};
 
-use super::float::{difference_of_products, gamma};
+use super::float::{difference_of_products, finite_by_difference, gamma};
 
 /// Sphere of `radius` centred at the local origin.
 ///
@@ -48,16 +48,6 @@ pub fn sphere(o: Vec3A, d: Vec3A, radius: f32, t_max: f32) -> Option<f32> {
     (t > 0.0 && t < t_max).then_some(t as f32)
 }
 
-/// Whether `x` is finite, as `x - x == 0`: zero for every finite `x`, NaN
-/// for an infinity or a NaN. In the eight-lane loops this stays one vector
-/// comparison, where `x > 0 & |x| < inf` is merged by the compiler into a
-/// test of `x`'s bits, made lane by lane in scalar code.
-#[inline(always)]
-#[allow(clippy::eq_op)]
-fn finite_in_lanes<T: Copy + PartialEq + Default + std::ops::Sub<Output = T>>(x: T) -> bool {
-    x - x == T::default()
-}
-
 /// [`sphere`]'s answers for the `lanes` (a bit mask) of eight local rays
 /// in structure-of-arrays form (`o[axis][lane]`), lane `i` within
 /// `t_max[i]`: the lanes hit, and their `t`.
@@ -94,7 +84,7 @@ pub fn sphere8(
         disc[i] = a[i] * (r * r - (cx * cx + cy * cy + cz * cz));
         // `&` rather than `&&`: every lane's tests, without branches.
         let reach = (a[i] > 0.0)
-            & finite_in_lanes(a[i])
+            & finite_by_difference(a[i])
             & finite(ox)
             & finite(oy)
             & finite(oz)
@@ -158,7 +148,7 @@ pub fn plane8(o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], lanes: u8, t_max: &[f32; 8])
         let t = -o[1][i] / d[1][i];
         let hit = (t > 0.0)
             & (t < t_max[i])
-            & finite_in_lanes(t)
+            & finite_by_difference(t)
             & finite(o[0][i])
             & finite(o[2][i])
             & finite(d[0][i])

@@ -576,24 +576,12 @@ mod tests {
                 same(Vec3A::new(2.0, -3.0, x), Vec3A::new(-1e-3, 0.0, o));
             }
         }
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state as u32
-        };
+        // Random bit patterns, from the module's test generator.
+        let mut rng = Rng(0x9e37_79b9);
+        let mut bits3 = || Vec3A::new(0.0, 0.0, 0.0).map(|_| f32::from_bits(rng.next()));
         for _ in 0..100_000 {
-            let x = Vec3A::new(
-                f32::from_bits(next()),
-                f32::from_bits(next()),
-                f32::from_bits(next()),
-            );
-            let o = Vec3A::new(
-                f32::from_bits(next()),
-                f32::from_bits(next()),
-                f32::from_bits(next()),
-            );
+            let x = bits3();
+            let o = bits3();
             same(x, o);
         }
     }

@@ -6,7 +6,7 @@ use glam::{Vec2, Vec3, Vec3A, Vec4};
 
 use super::scene::{Blas, InstanceShape, RenderScene};
 use super::trace::Hit;
-use crate::geom::float::{floor_i64, gamma};
+use crate::geom::float::{finite_by_difference, floor_i64, gamma};
 use crate::material::{Albedo, Material};
 
 /// A surface point in render space.
@@ -116,15 +116,13 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
 }
 
 /// `v.normalize_or_zero()`, bit for bit: glam's reciprocal length, and its
-/// test that the reciprocal is finite and positive written as comparisons
-/// (`r - r == 0` for finiteness), which stay two floating-point
-/// comparisons; glam's `is_finite() && > 0` is compiled to integer
-/// arithmetic on the float's bits.
+/// test that the reciprocal is finite and positive as two floating-point
+/// comparisons ([`finite_by_difference`]); glam's `is_finite() && > 0` is
+/// compiled to integer arithmetic on the float's bits.
 #[inline(always)]
-#[allow(clippy::eq_op)]
 fn unit_or_zero(v: Vec3A) -> Vec3A {
     let r = v.length_recip();
-    if (r > 0.0) & (r - r == 0.0) {
+    if (r > 0.0) & finite_by_difference(r) {
         v * r
     } else {
         Vec3A::ZERO
@@ -217,14 +215,13 @@ mod tests {
             Vec3A::new(nan, 1.0, 0.0),
             Vec3A::new(0.3, -0.8, 0.52),
         ];
-        let mut state = 0x2545_f491_4f6c_dd1du64;
+        // Random bit patterns, from the crate's integer hash.
+        let mut state = 0x2545_f491u32;
         for _ in 0..10_000 {
             let mut c = [0.0f32; 3];
             for x in &mut c {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                *x = f32::from_bits(state as u32);
+                state = crate::geom::sampling::hash(state);
+                *x = f32::from_bits(state);
             }
             cases.push(Vec3A::from_array(c));
         }
