@@ -115,23 +115,41 @@ impl RayTransform {
 
     /// [`ray`](Self::ray) for eight rays in structure-of-arrays lanes
     /// (`o[axis][lane]`): the new origins, directions and parameter shifts,
-    /// lane for lane [`ray`](Self::ray)'s, bit for bit. A translation is
-    /// applied to all eight lanes at once (each line of [`ray`](Self::ray)'s
-    /// shortcut, in the same order, one lane-wise loop); any other transform
-    /// ray by ray.
+    /// lane for lane [`ray`](Self::ray)'s, bit for bit: each line of
+    /// [`ray`](Self::ray)'s arithmetic, in the same order, as one lane-wise
+    /// loop (eight-wide instructions under the AVX2 dispatch). A
+    /// translation takes [`ray`](Self::ray)'s shortcut, any other transform
+    /// [`transform_ray`]'s products.
     #[inline(always)]
     pub fn ray8(&self, o: &[[f32; 8]; 3], d: &[[f32; 8]; 3]) -> Rays8Moved {
         let mut out = Rays8Moved::default();
         if !self.translation_only {
+            let m = &self.affine;
+            let (x, y, z, t) = (
+                m.matrix3.x_axis.to_array(),
+                m.matrix3.y_axis.to_array(),
+                m.matrix3.z_axis.to_array(),
+                m.translation.to_array(),
+            );
+            let (ax, ay, az) = (x.map(f32::abs), y.map(f32::abs), z.map(f32::abs));
+            // `transform_point_with_error`'s `abs_mul(p_err)` with a zero
+            // error: the same for every lane.
+            let zero_err: [f32; 3] = std::array::from_fn(|a| {
+                (gamma(3) + 1.0) * (ax[a] * 0.0 + ay[a] * 0.0 + az[a] * 0.0)
+            });
             for i in 0..8 {
-                let (o2, d2, dt) = self.ray(
-                    Vec3A::new(o[0][i], o[1][i], o[2][i]),
-                    Vec3A::new(d[0][i], d[1][i], d[2][i]),
-                );
-                // By component, not `o2[a]`: glam's index is a `match`.
-                [out.o[0][i], out.o[1][i], out.o[2][i]] = [o2.x, o2.y, o2.z];
-                [out.d[0][i], out.d[1][i], out.d[2][i]] = [d2.x, d2.y, d2.z];
-                out.dt[i] = dt;
+                let (o0, o1, o2) = (o[0][i], o[1][i], o[2][i]);
+                let (d0, d1, d2) = (d[0][i], d[1][i], d[2][i]);
+                let mut err = [0.0f32; 3];
+                for a in 0..3 {
+                    // glam's `Mat3A * Vec3A`: the axes' products summed in
+                    // order, then the translation.
+                    out.o[a][i] = x[a] * o0 + y[a] * o1 + z[a] * o2 + t[a];
+                    let abs_o = ax[a] * o0.abs() + ay[a] * o1.abs() + az[a] * o2.abs();
+                    err[a] = zero_err[a] + gamma(3) * (abs_o + t[a].abs());
+                    out.d[a][i] = x[a] * d0 + y[a] * d1 + z[a] * d2;
+                }
+                finish8(&mut out, i, &err);
             }
             return out;
         }
@@ -152,16 +170,7 @@ impl RayTransform {
                 err[a] = (gamma(3) + 1.0) * 0.0 + gamma(3) * ((o[a][i].abs() + 0.0) + t[a].abs());
                 out.d[a][i] = if d_neg { d[a][i] } else { d[a][i] + 0.0 };
             }
-            // `finish_ray`.
-            let (dx, dy, dz) = (out.d[0][i], out.d[1][i], out.d[2][i]);
-            let len2 = dx * dx + dy * dy + dz * dz;
-            let dt = (dx.abs() * err[0] + dy.abs() * err[1] + dz.abs() * err[2]) / len2;
-            let moved = len2 > 0.0;
-            for a in 0..3 {
-                let shifted = out.o[a][i] + out.d[a][i] * dt;
-                out.o[a][i] = if moved { shifted } else { out.o[a][i] };
-            }
-            out.dt[i] = if moved { dt } else { 0.0 };
+            finish8(&mut out, i, &err);
         }
         out
     }
@@ -180,6 +189,21 @@ impl RayTransform {
             transform_point_with_error(&self.affine, p, p_err)
         }
     }
+}
+
+/// [`finish_ray`] for lane `i` of `out`, whose origin and direction are
+/// moved and whose origin's error is `err`.
+#[inline(always)]
+fn finish8(out: &mut Rays8Moved, i: usize, err: &[f32; 3]) {
+    let (dx, dy, dz) = (out.d[0][i], out.d[1][i], out.d[2][i]);
+    let len2 = dx * dx + dy * dy + dz * dz;
+    let dt = (dx.abs() * err[0] + dy.abs() * err[1] + dz.abs() * err[2]) / len2;
+    let moved = len2 > 0.0;
+    for a in 0..3 {
+        let shifted = out.o[a][i] + out.d[a][i] * dt;
+        out.o[a][i] = if moved { shifted } else { out.o[a][i] };
+    }
+    out.dt[i] = if moved { dt } else { 0.0 };
 }
 
 /// Eight rays moved by [`RayTransform::ray8`]: origins and directions
