@@ -355,7 +355,9 @@ pub struct Rays8 {
 }
 
 impl Rays8 {
-    /// Puts ray `o + t d` in lane `i`.
+    /// Puts ray `o + t d` in lane `i`: one lane of [`set8`](Self::set8),
+    /// and what the tests hold it to.
+    #[cfg(test)]
     #[inline(always)]
     pub fn set(&mut self, i: usize, o: Vec3A, d: Vec3A) {
         let s = Shear::new(d);
@@ -364,6 +366,45 @@ impl Rays8 {
             self.d[a][i] = d[a];
         }
         (self.kz[i], self.sx[i], self.sy[i], self.sz[i]) = (s.kz, s.sx, s.sy, s.sz);
+    }
+
+    /// Puts ray `(o[..][i], d[..][i])` in each lane `i` whose `keep[i]` is
+    /// all ones, as [`set`](Self::set) puts it, bit for bit, and zero in
+    /// each lane whose `keep[i]` is zero (every field as in
+    /// `Rays8::default()`): [`Shear::new`]'s choice of axis as selects, so
+    /// that the eight lanes run as vector code.
+    #[inline(always)]
+    pub fn set8(&mut self, o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], keep: &[u32; 8]) {
+        let sel = |x: f32, i: usize| f32::from_bits(x.to_bits() & keep[i]);
+        for i in 0..8 {
+            let (dx, dy, dz) = (d[0][i], d[1][i], d[2][i]);
+            let (ax, ay, az) = (dx.abs(), dy.abs(), dz.abs());
+            let (x_max, y_max) = ((ax > ay) & (ax > az), !(ax > ay) & (ay > az));
+            // The dominant axis's component, and the next two's, cyclically.
+            let (dk, dkx, dky) = if x_max {
+                (dx, dy, dz)
+            } else if y_max {
+                (dy, dz, dx)
+            } else {
+                (dz, dx, dy)
+            };
+            let kz = if x_max {
+                0
+            } else if y_max {
+                1
+            } else {
+                2
+            };
+            let sz = 1.0 / dk;
+            self.kz[i] = kz & keep[i];
+            self.sx[i] = sel(-dkx * sz, i);
+            self.sy[i] = sel(-dky * sz, i);
+            self.sz[i] = sel(sz, i);
+            for a in 0..3 {
+                self.o[a][i] = sel(o[a][i], i);
+                self.d[a][i] = sel(d[a][i], i);
+            }
+        }
     }
 
     #[inline(always)]
@@ -705,6 +746,52 @@ mod tests {
         /// Uniform in [-1, 1].
         fn unit(&mut self) -> f32 {
             self.next() as f32 / u32::MAX as f32 * 2.0 - 1.0
+        }
+    }
+
+    /// `Rays8::set8` puts each kept lane as `set` puts it, bit for bit, and
+    /// leaves every other lane as `Rays8::default()` has it: directions
+    /// with ties between their largest components, zeros of either sign,
+    /// infinities, NaNs and random bit patterns.
+    #[test]
+    fn set8_puts_lanes_as_set_does() {
+        let mut rng = Stream(0x2545_f491);
+        let special = [0.0, -0.0, 1.0, -1.0, 0.5, -0.5, INF, -INF, f32::NAN, 1e-40];
+        let mut pick = |r: &mut Stream| match r.next() % 4 {
+            0 => special[(r.next() % special.len() as u32) as usize],
+            1 => f32::from_bits(r.next()),
+            _ => r.unit() * 4.0,
+        };
+        let fields = |r: &Rays8, i: usize| {
+            let b = |v: &[[f32; 8]; 3]| v.map(|c| c[i].to_bits());
+            (
+                b(&r.o),
+                b(&r.d),
+                r.kz[i],
+                [r.sx[i], r.sy[i], r.sz[i]].map(f32::to_bits),
+            )
+        };
+        for case in 0..20_000 {
+            let (mut o, mut d) = ([[0.0f32; 8]; 3], [[0.0f32; 8]; 3]);
+            for i in 0..8 {
+                for a in 0..3 {
+                    o[a][i] = pick(&mut rng);
+                    d[a][i] = pick(&mut rng);
+                }
+            }
+            let lanes = (rng.next() & 0xff) as u8;
+            let keep = std::array::from_fn(|i| if lanes & (1 << i) != 0 { u32::MAX } else { 0 });
+            let (mut want, mut got) = (Rays8::default(), Rays8::default());
+            for i in 0..8 {
+                if lanes & (1 << i) != 0 {
+                    let v = |c: &[[f32; 8]; 3]| vec3a(c[0][i], c[1][i], c[2][i]);
+                    want.set(i, v(&o), v(&d));
+                }
+            }
+            got.set8(&o, &d, &keep);
+            for i in 0..8 {
+                assert_eq!(fields(&got, i), fields(&want, i), "case {case} lane {i}");
+            }
         }
     }
 

@@ -46,6 +46,7 @@ use glam::Vec3A;
 use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, le_mask, max, min};
 use super::{BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, local_bound};
 use crate::geom::intersect::{self, Rays8, sign_mask};
+use crate::geom::offset::Rays8Moved;
 use crate::geom::prefetch;
 use crate::render::rays::RayBatch;
 use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
@@ -85,15 +86,33 @@ struct Packet {
 }
 
 impl Packet {
-    /// Puts ray `o + t d` in lane `i`, prepared for box and triangle tests.
+    /// The packet of the `lanes` of `moved` (an instance's local rays),
+    /// each prepared for box and triangle tests as [`BoxRay`] and
+    /// [`Rays8::set`] prepare one ray, with a zero `cull`, and every other
+    /// lane zero; oriented. The lanes are prepared eight at a time, the
+    /// others cleared by a bit mask, which is returned too (all ones in
+    /// the `lanes`, zero in the others).
     #[inline(always)]
-    fn set(&mut self, i: usize, o: Vec3A, d: Vec3A, cull: f32) {
-        let b = BoxRay::new(o, d, cull);
-        self.r.set(i, o, d);
+    fn entering(moved: &Rays8Moved, lanes: u8) -> (Self, [u32; LANES]) {
+        const BIT: [u32; LANES] = [1, 2, 4, 8, 16, 32, 64, 128];
+        let keep: [u32; LANES] = std::array::from_fn(|i| {
+            if lanes as u32 & BIT[i] != 0 {
+                u32::MAX
+            } else {
+                0
+            }
+        });
+        let mut p = Self::default();
+        p.r.set8(&moved.o, &moved.d, &keep);
         for a in 0..3 {
-            self.inv[a][i] = b.inv_dir[a];
+            for i in 0..LANES {
+                // `BoxRay::new`: a zero component made +0.0, then inverted.
+                let inv = 1.0 / (moved.d[a][i] + 0.0);
+                p.inv[a][i] = f32::from_bits(inv.to_bits() & keep[i]);
+            }
         }
-        self.cull[i] = cull;
+        p.orient(lanes);
+        (p, keep)
     }
 
     /// Records whether the `active` lanes share a direction octant (as
@@ -660,6 +679,13 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
     }
 }
 
+/// `x` in the lanes whose `keep` is all ones, `+0.0` in those where it is
+/// zero.
+#[inline(always)]
+fn masked(x: F8, keep: &[u32; LANES]) -> F8 {
+    std::array::from_fn(|i| f32::from_bits(x[i].to_bits() & keep[i]))
+}
+
 /// Column `src`'s entries `first..first + n` (`n <= 8`) as lanes, zero
 /// past `n`. A full group is copied as one fixed-size block (vector moves;
 /// a slice copy of run-time length is a call to `memcpy`).
@@ -724,7 +750,7 @@ fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
             p.inv[a][i] = sel(1.0 / (d + 0.0), i);
         }
     }
-    p.cull = std::array::from_fn(|i| sel(t[i], i));
+    p.cull = masked(t, &keep);
     (p.r.kz, p.r.sx, p.r.sy, p.r.sz) = ([0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     p.orient(active);
     active
@@ -812,14 +838,12 @@ impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
             }
         };
         let blas = &scene.meshes[m as usize];
-        let mut local = Packet::default();
-        let mut bound = [0.0f32; LANES];
         let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
-        for i in lanes(hit) {
-            local.set(i, moved.origin(i), moved.dir(i), 0.0);
-            bound[i] = local_bound(self.t[i], moved.dt[i]);
-        }
-        local.orient(hit);
+        let (mut local, keep) = Packet::entering(&moved, hit);
+        let bound = masked(
+            std::array::from_fn(|i| local_bound(self.t[i], moved.dt[i])),
+            &keep,
+        );
         let stack = &mut *self.stack;
         let (t, prim, b1, b2, found) = if inst.filtered {
             let f = ClosestTriangles::search::<DEFER>(blas, &mut local, hit, &bound, stack, |h| {
@@ -900,14 +924,9 @@ impl<const DEFER: bool> AnyInstance<'_, DEFER> {
             }
         };
         let blas = &scene.meshes[m as usize];
-        let mut local = Packet::default();
-        let mut tl = [0.0f32; LANES];
         let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
-        for i in lanes(hit) {
-            local.set(i, moved.origin(i), moved.dir(i), 0.0);
-            tl[i] = self.t_max[i] - moved.dt[i];
-        }
-        local.orient(hit);
+        let (mut local, keep) = Packet::entering(&moved, hit);
+        let tl = masked(std::array::from_fn(|i| self.t_max[i] - moved.dt[i]), &keep);
         let stack = &mut *self.stack;
         let done = if inst.filtered {
             AnyTriangle::search::<DEFER>(blas, &mut local, hit, tl, stack, |h| {
