@@ -757,7 +757,7 @@ mod tests {
     fn set8_puts_lanes_as_set_does() {
         let mut rng = Stream(0x2545_f491);
         let special = [0.0, -0.0, 1.0, -1.0, 0.5, -0.5, INF, -INF, f32::NAN, 1e-40];
-        let mut pick = |r: &mut Stream| match r.next() % 4 {
+        let pick = |r: &mut Stream| match r.next() % 4 {
             0 => special[(r.next() % special.len() as u32) as usize],
             1 => f32::from_bits(r.next()),
             _ => r.unit() * 4.0,

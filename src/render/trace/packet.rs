@@ -104,12 +104,9 @@ impl Packet {
         });
         let mut p = Self::default();
         p.r.set8(&moved.o, &moved.d, &keep);
-        for a in 0..3 {
-            for i in 0..LANES {
-                // `BoxRay::new`: a zero component made +0.0, then inverted.
-                let inv = 1.0 / (moved.d[a][i] + 0.0);
-                p.inv[a][i] = f32::from_bits(inv.to_bits() & keep[i]);
-            }
+        for (inv, d) in p.inv.iter_mut().zip(&moved.d) {
+            // `BoxRay::new`: a zero component made +0.0, then inverted.
+            *inv = masked(d.map(|x| 1.0 / (x + 0.0)), &keep);
         }
         p.orient(lanes);
         (p, keep)
