@@ -6,7 +6,7 @@
 //! rounding away from the surface puts a spawned ray's origin strictly on the
 //! requested side, whatever the scene's scale.
 
-use glam::{Affine3A, Vec3A};
+use glam::{Affine3A, Mat3A, Vec3A};
 
 use super::float::gamma;
 
@@ -65,10 +65,9 @@ pub struct RayTransform {
 
 impl RayTransform {
     pub fn new(affine: Affine3A) -> Self {
-        let bits = |m: &glam::Mat3A| m.to_cols_array().map(f32::to_bits);
         Self {
             affine,
-            translation_only: bits(&affine.matrix3) == bits(&glam::Mat3A::IDENTITY),
+            translation_only: is_identity(&affine.matrix3),
         }
     }
 
@@ -224,6 +223,44 @@ impl Rays8Moved {
     #[inline(always)]
     pub fn dir(&self, i: usize) -> Vec3A {
         Vec3A::new(self.d[0][i], self.d[1][i], self.d[2][i])
+    }
+}
+
+/// Whether `m` is the identity, bit for bit (a `-0.0` off the diagonal
+/// changes the signs of zeros in products, so it does not count).
+fn is_identity(m: &Mat3A) -> bool {
+    m.to_cols_array().map(f32::to_bits) == Mat3A::IDENTITY.to_cols_array().map(f32::to_bits)
+}
+
+/// The inverse transpose of a transform's linear part, for normals,
+/// knowing whether it is exactly the identity (an object placed by a
+/// translation): then a normal is moved without the matrix product.
+#[derive(Clone, Copy, Debug)]
+pub struct NormalTransform {
+    pub matrix: Mat3A,
+    identity: bool,
+}
+
+impl NormalTransform {
+    pub fn new(matrix: Mat3A) -> Self {
+        Self {
+            matrix,
+            identity: is_identity(&matrix),
+        }
+    }
+
+    /// `matrix * n`, bit for bit where `n` is finite. Where it is not, the
+    /// result is not finite either (the identity's shortcut keeps `n`'s
+    /// infinite or NaN component where the product would also turn its
+    /// zeros into NaNs), so a normalisation that maps every non-finite
+    /// vector to zero gives the same answer from both.
+    #[inline(always)]
+    pub fn apply(&self, n: Vec3A) -> Vec3A {
+        if self.identity {
+            identity_times(n)
+        } else {
+            self.matrix * n
+        }
     }
 }
 
@@ -477,6 +514,50 @@ mod tests {
                 (bits(o1), bits(d1)),
                 "case {case}: t {t} o {o} d {d}"
             );
+        }
+    }
+
+    /// A normal through the identity is the matrix product's, bit for bit,
+    /// for finite normals (signed zeros and subnormals among them), and
+    /// not finite where the normal is not; any other matrix is the product.
+    #[test]
+    fn normals_through_the_identity_are_the_product() {
+        let mut rng = Rng(0x9e37_79b9);
+        let rotated = Mat3A::from_quat(Quat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 2.0));
+        let (identity, other) = (
+            NormalTransform::new(Mat3A::IDENTITY),
+            NormalTransform::new(rotated),
+        );
+        let mut off_diagonal = Mat3A::IDENTITY;
+        off_diagonal.y_axis.x = -0.0;
+        let signed_zero = NormalTransform::new(off_diagonal);
+        for case in 0..100_000 {
+            let n = rng.vec();
+            assert_eq!(
+                bits(identity.apply(n)),
+                bits(Mat3A::IDENTITY * n),
+                "{case}: {n}"
+            );
+            assert_eq!(bits(other.apply(n)), bits(rotated * n), "{case}: {n}");
+            assert_eq!(
+                bits(signed_zero.apply(n)),
+                bits(off_diagonal * n),
+                "{case}: {n}"
+            );
+        }
+        let special = [0.0, -0.0, 1.0, f32::INFINITY, f32::NEG_INFINITY, f32::NAN];
+        for &x in &special {
+            for &y in &special {
+                for &z in &special {
+                    let n = vec3a(x, y, z);
+                    let (short, full) = (identity.apply(n), Mat3A::IDENTITY * n);
+                    if n.is_finite() {
+                        assert_eq!(bits(short), bits(full), "{n}");
+                    } else {
+                        assert!(!short.is_finite() && !full.is_finite(), "{n}");
+                    }
+                }
+            }
         }
     }
 

@@ -7,10 +7,10 @@
 
 use std::sync::Arc;
 
-use glam::{DVec3, Mat3A, Vec2, Vec3, Vec3A, Vec4};
+use glam::{DVec3, Vec2, Vec3, Vec3A, Vec4};
 use obvhs::aabb::Aabb;
 
-use crate::geom::offset::RayTransform;
+use crate::geom::offset::{NormalTransform, RayTransform};
 pub use crate::light::RenderLight;
 use crate::material::Material;
 /// The BVH layout the kernels walk, built by the systems from obvhs' CWBVH.
@@ -55,7 +55,7 @@ pub struct Instance {
     pub to_world: RayTransform,
     pub to_local: RayTransform,
     /// Inverse transpose of `to_world`'s linear part, for normals.
-    pub normal_to_world: Mat3A,
+    pub normal_to_world: NormalTransform,
     /// First of this instance's entries in `RenderScene::material_slots`.
     pub materials: u32,
     /// How many slots it has (at least 1).

@@ -88,11 +88,11 @@ pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
         }
     };
     let (p, p_err) = inst.to_world.point_with_error(pl, err_l);
-    let ng = unit_or_zero(inst.normal_to_world * ngl);
+    let ng = unit_or_zero(inst.normal_to_world.apply(ngl));
     let ns = match nsl {
         None => ng,
         Some(nsl) => {
-            let ns = unit_or_zero(inst.normal_to_world * nsl);
+            let ns = unit_or_zero(inst.normal_to_world.apply(nsl));
             if ns == Vec3A::ZERO {
                 ng
             } else if ns.dot(ng) < 0.0 {

@@ -9,7 +9,7 @@ use hecs::{Entity, World};
 
 use super::accel::{AccelFrame, BlasHandle};
 use super::plan::FramePlan;
-use crate::geom::offset::RayTransform;
+use crate::geom::offset::{NormalTransform, RayTransform};
 use crate::light::Light;
 use crate::material::Material;
 use crate::render::scene::{
@@ -101,7 +101,8 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: &FramePlan, origin: DVec3
         let m = to_render * global;
         let to_world = RayTransform::new(to_f32_affine(&m));
         let to_local = RayTransform::new(to_f32_affine(&m.inverse()));
-        let normal_to_world = Mat3A::from(m.matrix3.inverse().transpose().as_mat3());
+        let normal_to_world =
+            NormalTransform::new(Mat3A::from(m.matrix3.inverse().transpose().as_mat3()));
         instances.push(Instance {
             shape,
             to_world,
@@ -184,7 +185,7 @@ fn emitters(
             return;
         }
         let [a, b, c] = local.map(|p| inst.to_world.affine.transform_point3a(p));
-        let n = inst.normal_to_world * front;
+        let n = inst.normal_to_world.matrix * front;
         let v = if (b - a).cross(c - a).dot(n) >= 0.0 {
             [a, b, c]
         } else {
