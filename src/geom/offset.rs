@@ -214,18 +214,6 @@ pub struct Rays8Moved {
     pub dt: [f32; 8],
 }
 
-impl Rays8Moved {
-    #[inline(always)]
-    pub fn origin(&self, i: usize) -> Vec3A {
-        Vec3A::new(self.o[0][i], self.o[1][i], self.o[2][i])
-    }
-
-    #[inline(always)]
-    pub fn dir(&self, i: usize) -> Vec3A {
-        Vec3A::new(self.d[0][i], self.d[1][i], self.d[2][i])
-    }
-}
-
 /// Whether `m` is the identity, bit for bit (a `-0.0` off the diagonal
 /// changes the signs of zeros in products, so it does not count).
 fn is_identity(m: &Mat3A) -> bool {
