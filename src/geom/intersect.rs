@@ -369,7 +369,8 @@ impl Rays8 {
     }
 
     /// Puts ray `(o[..][i], d[..][i])` in each lane `i` whose `keep[i]` is
-    /// all ones, as [`set`](Self::set) puts it, bit for bit, and zero in
+    /// all ones, as the one-lane `set` (the tests' reference) puts it, bit
+    /// for bit, and zero in
     /// each lane whose `keep[i]` is zero (every field as in
     /// `Rays8::default()`): [`Shear::new`]'s choice of axis as selects, so
     /// that the eight lanes run as vector code.

@@ -88,7 +88,7 @@ struct Packet {
 impl Packet {
     /// The packet of the `lanes` of `moved` (an instance's local rays),
     /// each prepared for box and triangle tests as [`BoxRay`] and
-    /// [`Rays8::set`] prepare one ray, with a zero `cull`, and every other
+    /// [`Rays8::set8`] prepare one ray, with a zero `cull`, and every other
     /// lane zero; oriented. The lanes are prepared eight at a time, the
     /// others cleared by a bit mask, which is returned too (all ones in
     /// the `lanes`, zero in the others).
@@ -702,8 +702,8 @@ fn column(src: &[f32], first: usize, n: usize) -> F8 {
 /// from group to group: built in place, it is not copied out as a return
 /// value); returns the lanes that hold a traceable ray
 /// ([`valid_ray`](super::valid_ray)'s test, lane by lane). Each such lane
-/// holds the ray and its [`BoxRay`] inverse direction and bound, as
-/// [`Packet::set`] puts them (without the triangle shear: render-space
+/// holds the ray and its inverse direction and bound, as [`BoxRay::new`]
+/// prepares one ray's (without the triangle shear: render-space
 /// rays meet no triangle, which meshes test in their own frame), and every
 /// other lane is zero. The columns are copied, and the lanes tested and
 /// prepared, eight at a time: the other lanes are cleared by a bit mask
