@@ -20,6 +20,7 @@ use rayon::prelude::*;
 
 use super::BoxRay;
 use crate::geom::float::gamma;
+use crate::geom::intersect::sign_mask;
 use crate::geom::prefetch;
 
 /// Eight floats, one per child (or, in a packet, one per lane).
@@ -271,8 +272,18 @@ impl Node8 {
     /// where `p - o_max >= 0`, the greatest elsewhere), its exit at most
     /// the mirror image. A NaN bound (`0 * inf`) is dropped, which only
     /// widens the interval, as the slab test drops it.
+    ///
+    /// Each lane's answer goes through `flags`, memory of the caller's:
+    /// from locals, the compiler split the lanes into the two four-wide
+    /// halves that the mask's SSE loads read (about 150 instructions a
+    /// test, against about 50 eight lanes wide).
     #[inline(always)]
-    pub fn children_hit_interval(&self, rays: &RayInterval, t_max: f32) -> u8 {
+    pub fn children_hit_interval(
+        &self,
+        rays: &RayInterval,
+        t_max: f32,
+        flags: &mut [i32; 8],
+    ) -> u8 {
         let mut t_near = [0.0f32; 8];
         let mut t_far = [f32::INFINITY; 8];
         for a in 0..3 {
@@ -295,10 +306,10 @@ impl Node8 {
                 t_far[c] = min(leave, t_far[c]);
             }
         }
-        for f in &mut t_far {
-            *f = min(*f * WIDEN_FAR, t_max);
+        for c in 0..8 {
+            flags[c] = -((t_near[c] <= min(t_far[c] * WIDEN_FAR, t_max)) as i32);
         }
-        le_mask(&t_near, &t_far)
+        sign_mask(flags)
     }
 }
 
@@ -676,7 +687,7 @@ mod tests {
                 let interval = RayInterval::new(&o, &inv, 0xff, negative);
                 let t_all = t_max.iter().fold(0.0f32, |a, &b| a.max(b));
                 for node in &wide.nodes {
-                    let got = node.children_hit_interval(&interval, t_all);
+                    let got = node.children_hit_interval(&interval, t_all, &mut [0; 8]);
                     let want = rays.iter().fold(0, |m, r| m | node.children_hit(r));
                     assert_eq!(
                         want & !got,

@@ -166,6 +166,8 @@ struct Entry {
 #[derive(Default)]
 struct Stack {
     packet: Vec<Entry>,
+    /// The interval test's lane flags ([`Node8::children_hit_interval`]).
+    flags: [i32; LANES],
     lane: Vec<(f32, u32)>,
     lanes: [Vec<(f32, u32)>; LANES],
 }
@@ -274,6 +276,7 @@ fn walk<const DEFER: bool>(
     }
     let Stack {
         packet: stack,
+        flags,
         lane: lane_stack,
         lanes: lane_stacks,
     } = stack;
@@ -322,7 +325,7 @@ fn walk<const DEFER: bool>(
         let occupied = node.occupied();
         let candidates = if rays.uniform && occupied.count_ones() >= INTERVAL_MIN_CHILDREN {
             let far = rays.cull.iter().fold(0.0f32, |a, &b| max(b, a));
-            node.children_hit_interval(rays.interval(), far) & occupied
+            node.children_hit_interval(rays.interval(), far, flags) & occupied
         } else {
             occupied
         };
