@@ -275,8 +275,9 @@ impl Node8 {
     ///
     /// Each lane's answer goes through `flags`, memory of the caller's:
     /// from locals, the compiler split the lanes into the two four-wide
-    /// halves that the mask's SSE loads read (about 150 instructions a
-    /// test, against about 50 eight lanes wide).
+    /// halves that the mask's SSE loads read. Counted on the shared primary
+    /// rays, a test took about 170 instructions that way and takes about
+    /// 120 eight lanes wide.
     #[inline(always)]
     pub fn children_hit_interval(
         &self,
