@@ -376,7 +376,7 @@ impl Rays8 {
     /// that the eight lanes run as vector code.
     #[inline(always)]
     pub fn set8(&mut self, o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], keep: &[u32; 8]) {
-        let sel = |x: f32, i: usize| f32::from_bits(x.to_bits() & keep[i]);
+        let sel = |x: f32, i: usize| kept(x, keep[i]);
         for i in 0..8 {
             let (dx, dy, dz) = (d[0][i], d[1][i], d[2][i]);
             let (ax, ay, az) = (dx.abs(), dy.abs(), dz.abs());
@@ -545,6 +545,13 @@ pub fn triangle8(
         }
     }
     (found, out)
+}
+
+/// `x` where `keep` is all ones, `+0.0` where it is zero: how a lane
+/// outside a packet's mask is cleared without a branch.
+#[inline(always)]
+pub fn kept(x: f32, keep: u32) -> f32 {
+    f32::from_bits(x.to_bits() & keep)
 }
 
 /// The lanes of `v` whose sign bit is set, as a bit mask.

@@ -680,10 +680,10 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
 }
 
 /// `x` in the lanes whose `keep` is all ones, `+0.0` in those where it is
-/// zero.
+/// zero ([`intersect::kept`], lane by lane).
 #[inline(always)]
 fn masked(x: F8, keep: &[u32; LANES]) -> F8 {
-    std::array::from_fn(|i| f32::from_bits(x[i].to_bits() & keep[i]))
+    std::array::from_fn(|i| intersect::kept(x[i], keep[i]))
 }
 
 /// Column `src`'s entries `first..first + n` (`n <= 8`) as lanes, zero
@@ -740,7 +740,7 @@ fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
     // from the bits of `active` instead, they would be extracted one at a
     // time.
     let keep: [u32; LANES] = valid.map(|v| v as u32);
-    let sel = |x: f32, i: usize| f32::from_bits(x.to_bits() & keep[i]);
+    let sel = |x: f32, i: usize| intersect::kept(x, keep[i]);
     for a in 0..3 {
         for i in 0..LANES {
             let d = p.r.d[a][i];
