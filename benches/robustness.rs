@@ -17,6 +17,7 @@ use obvhs::ray::{Ray, RayHit};
 use obvhs::traverse;
 use obvhs::triangle::Triangle;
 use wavetrace::geom::intersect;
+use wavetrace::geom::simd::Baseline;
 use wavetrace::render::scene::{Blas, Bvh8};
 use wavetrace::render::trace::{BoxRay, blas_closest};
 
@@ -67,7 +68,7 @@ fn conservative_nodes_mt(blas: &Blas, tris: &[Triangle], o: Vec3A, d: Vec3A) -> 
         blas.bvh,
         node,
         state,
-        node.hits_prefetch(&blas.bvh.nodes, &ray, state.oct_inv4),
+        node.hits_prefetch(Baseline, &blas.bvh.nodes, &ray, state.oct_inv4),
         {
             let t = tris[state.primitive_id as usize].intersect(&obvhs_ray);
             if t < ray.t_max {
@@ -134,7 +135,8 @@ fn robustness(c: &mut Criterion) {
         b.iter(|| {
             rays.iter()
                 .map(|&(o, d)| {
-                    blas_closest(&blas, o, d, f32::INFINITY).map_or(f32::INFINITY, |h| h.0)
+                    blas_closest(Baseline, &blas, o, d, f32::INFINITY)
+                        .map_or(f32::INFINITY, |h| h.0)
                 })
                 .sum::<f32>()
         })

@@ -166,7 +166,7 @@ fn the_simd_build_runs_where_the_cpu_allows() {
     // comparisons above compare two builds, not one with itself).
     #[cfg(target_arch = "x86_64")]
     assert_eq!(
-        wavetrace::geom::simd_enabled(),
+        wavetrace::geom::simd::simd_enabled(),
         std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
             && std::is_x86_feature_detected!("avx2")
             && std::is_x86_feature_detected!("fma")

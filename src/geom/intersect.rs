@@ -9,6 +9,7 @@
 use glam::{DVec3, Vec3A};
 
 use super::float::{difference_of_products, finite_by_difference, gamma};
+use super::simd::Simd;
 
 /// Sphere of `radius` centred at the local origin.
 ///
@@ -64,6 +65,7 @@ pub fn sphere(o: Vec3A, d: Vec3A, radius: f32, t_max: f32) -> Option<f32> {
 /// branch is left out. `t` is meaningful only for the lanes hit.
 #[inline(always)]
 pub fn sphere8(
+    isa: impl Simd,
     o: &[[f32; 8]; 3],
     d: &[[f32; 8]; 3],
     lanes: u8,
@@ -91,7 +93,7 @@ pub fn sphere8(
             & (disc[i] >= 0.0);
         ok[i] = -(reach as i32);
     }
-    let reach = sign_mask(&ok) & lanes;
+    let reach = isa.sign_mask(&ok) & lanes;
     let mut out = [0.0f32; 8];
     if reach == 0 {
         return (0, out);
@@ -115,7 +117,7 @@ pub fn sphere8(
         ok[i] &= -(((t > 0.0) & (t < t_max[i] as f64)) as i32);
         out[i] = t as f32;
     }
-    (sign_mask(&ok) & reach, out)
+    (isa.sign_mask(&ok) & reach, out)
 }
 
 /// Rectangle `|x| <= hx, |z| <= hz` in the local plane `y = 0`.
@@ -140,7 +142,13 @@ pub fn plane(o: Vec3A, d: Vec3A, t_max: f32) -> Option<f32> {
 /// and their `t`, each [`plane`]'s bit for bit (the same operations lane
 /// by lane, in one loop that compiles to eight-wide instructions).
 #[inline(always)]
-pub fn plane8(o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], lanes: u8, t_max: &[f32; 8]) -> (u8, [f32; 8]) {
+pub fn plane8(
+    isa: impl Simd,
+    o: &[[f32; 8]; 3],
+    d: &[[f32; 8]; 3],
+    lanes: u8,
+    t_max: &[f32; 8],
+) -> (u8, [f32; 8]) {
     let mut ok = [0i32; 8];
     let mut out = [0.0f32; 8];
     for i in 0..8 {
@@ -157,13 +165,14 @@ pub fn plane8(o: &[[f32; 8]; 3], d: &[[f32; 8]; 3], lanes: u8, t_max: &[f32; 8])
         ok[i] = -(hit as i32);
         out[i] = t;
     }
-    (sign_mask(&ok) & lanes, out)
+    (isa.sign_mask(&ok) & lanes, out)
 }
 
 /// [`quad`]'s answers for eight local rays, as [`plane8`] gives
 /// [`plane`]'s.
 #[inline(always)]
 pub fn quad8(
+    isa: impl Simd,
     o: &[[f32; 8]; 3],
     d: &[[f32; 8]; 3],
     lanes: u8,
@@ -171,13 +180,13 @@ pub fn quad8(
     hz: f32,
     t_max: &[f32; 8],
 ) -> (u8, [f32; 8]) {
-    let (found, t) = plane8(o, d, lanes, t_max);
+    let (found, t) = plane8(isa, o, d, lanes, t_max);
     let mut inside = [0i32; 8];
     for i in 0..8 {
         let (px, pz) = (o[0][i] + t[i] * d[0][i], o[2][i] + t[i] * d[2][i]);
         inside[i] = -(((px.abs() <= hx) & (pz.abs() <= hz)) as i32);
     }
-    (sign_mask(&inside) & found, t)
+    (isa.sign_mask(&inside) & found, t)
 }
 
 /// A triangle hit: distance and barycentric weights of the three vertices.
@@ -440,6 +449,7 @@ impl Rays8 {
 /// [`triangle`]'s, bit for bit.
 #[inline(always)]
 pub fn triangle8(
+    isa: impl Simd,
     rays: &Rays8,
     lanes: u8,
     p0: Vec3A,
@@ -524,8 +534,8 @@ pub fn triangle8(
         b1[i] = e1 * inv_det;
         b2[i] = e2 * inv_det;
     }
-    let slow = sign_mask(&slow) & lanes;
-    let mut found = sign_mask(&hit) & lanes & !slow;
+    let slow = isa.sign_mask(&slow) & lanes;
+    let mut found = isa.sign_mask(&hit) & lanes & !slow;
     let mut out = [NONE; 8];
     for i in 0..8 {
         out[i] = TriangleHit {
@@ -554,34 +564,12 @@ pub fn kept(x: f32, keep: u32) -> f32 {
     f32::from_bits(x.to_bits() & keep)
 }
 
-/// The lanes of `v` whose sign bit is set, as a bit mask.
-#[inline(always)]
-pub fn sign_mask(v: &[i32; 8]) -> u8 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_castsi128_ps, _mm_loadu_si128, _mm_movemask_ps};
-        // SAFETY: SSE2 is part of the x86-64 baseline, and both loads read
-        // four integers inside an eight-integer array.
-        unsafe {
-            let p = v.as_ptr().cast();
-            let lo = _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128(p)));
-            let hi = _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128(p.add(1))));
-            (lo | (hi << 4)) as u8
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let mut m = 0;
-        for (i, &x) in v.iter().enumerate() {
-            m |= ((x < 0) as u8) << i;
-        }
-        m
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[cfg(target_arch = "x86_64")]
+    use crate::geom::simd::Avx2;
+    use crate::geom::simd::Baseline;
     use glam::vec3a;
 
     const INF: f32 = f32::INFINITY;
@@ -817,7 +805,9 @@ mod tests {
         p2: Vec3A,
         t_max: &[f32; 8],
     ) -> (u8, [TriangleHit; 8]) {
-        triangle8(rays, lanes, p0, p1, p2, t_max)
+        // SAFETY: this function's callers guarantee AVX2 and FMA.
+        let avx2 = unsafe { Avx2::new_unchecked() };
+        triangle8(avx2, rays, lanes, p0, p1, p2, t_max)
     }
 
     /// `triangle8` against `triangle`, lane by lane, bit for bit, on
@@ -879,7 +869,7 @@ mod tests {
                 }
             }
             let lanes = (rng.next() & 0xff) as u8 | 1;
-            let (found, hits) = triangle8(&rays, lanes, p0, p1, p2, &t_max);
+            let (found, hits) = triangle8(Baseline, &rays, lanes, p0, p1, p2, &t_max);
             #[cfg(target_arch = "x86_64")]
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU has AVX2 and FMA (checked just above).
@@ -946,7 +936,7 @@ mod tests {
                 }
             }
             let lanes = (rng.next() & 0xff) as u8 | 1;
-            let (found, t) = sphere8(&o, &d, lanes, radius, &t_max);
+            let (found, t) = sphere8(Baseline, &o, &d, lanes, radius, &t_max);
             #[cfg(target_arch = "x86_64")]
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU has AVX2 and FMA (checked just above).
@@ -1011,8 +1001,8 @@ mod tests {
                 }
             }
             let lanes = (rng.next() & 0xff) as u8 | 1;
-            let (pf, pt) = plane8(&o, &d, lanes, &t_max);
-            let (qf, qt) = quad8(&o, &d, lanes, hx, hz, &t_max);
+            let (pf, pt) = plane8(Baseline, &o, &d, lanes, &t_max);
+            let (qf, qt) = quad8(Baseline, &o, &d, lanes, hx, hz, &t_max);
             for i in 0..8 {
                 let oi = vec3a(o[0][i], o[1][i], o[2][i]);
                 let di = vec3a(d[0][i], d[1][i], d[2][i]);
@@ -1046,6 +1036,8 @@ mod tests {
         radius: f32,
         t_max: &[f32; 8],
     ) -> (u8, [f32; 8]) {
-        sphere8(o, d, lanes, radius, t_max)
+        // SAFETY: this function's callers guarantee AVX2 and FMA.
+        let avx2 = unsafe { Avx2::new_unchecked() };
+        sphere8(avx2, o, d, lanes, radius, t_max)
     }
 }

@@ -1,8 +1,9 @@
 //! Geometry kernels: ray/shape intersection, floating-point error bounds and
 //! robust ray-origin offsets, the optics of reflection and refraction, and
-//! area lights' exact irradiance and direction sampling; and [`prefetch`],
-//! the cache hint the BVH walks and builds use, and [`simd_enabled`], the
-//! CPU check that picks their AVX2 builds.
+//! area lights' exact irradiance and direction sampling; [`prefetch`], the
+//! cache hint the BVH walks and builds use; and [`simd`], the CPU check
+//! that picks their AVX2 builds and the instruction sets the eight-lane
+//! kernels take.
 //!
 //! Everything here is pure and allocation-free; it knows nothing about the
 //! scene, the ECS world or the wave loop.
@@ -13,6 +14,7 @@ pub mod irradiance;
 pub mod offset;
 pub mod optics;
 pub mod sampling;
+pub mod simd;
 
 /// Asks the memory system for the cache lines of `x`: one prefetch every
 /// 64 bytes, and one for its last byte where its alignment lets that byte
@@ -38,26 +40,4 @@ pub fn prefetch<T>(x: &T) {
             }
         }
     }
-}
-
-/// Whether this CPU runs the AVX2 + FMA build of the kernels (detected
-/// once; `WAVETRACE_SIMD=scalar` forces the baseline build, for
-/// comparisons).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-pub fn simd_enabled() -> bool {
-    use std::sync::OnceLock;
-    static ENABLED: OnceLock<bool> = OnceLock::new();
-    *ENABLED.get_or_init(|| {
-        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
-            && std::is_x86_feature_detected!("avx2")
-            && std::is_x86_feature_detected!("fma")
-    })
-}
-
-/// Whether this CPU runs a SIMD build of the kernels: never off x86-64.
-#[cfg(not(target_arch = "x86_64"))]
-#[inline]
-pub fn simd_enabled() -> bool {
-    false
 }

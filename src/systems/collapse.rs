@@ -26,7 +26,8 @@ use obvhs::triangle::Triangle;
 use obvhs::{Boundable, BvhBuildParams};
 use rayon::prelude::*;
 
-use crate::geom::{prefetch, simd_enabled};
+use crate::geom::prefetch;
+use crate::geom::simd::simd_enabled;
 
 /// Builds the eight-wide BVH of `primitives` as obvhs'
 /// `build_cwbvh` does (PLOC, reinsertion, collapse), with the collapse

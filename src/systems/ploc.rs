@@ -33,7 +33,8 @@ use obvhs::ploc::morton::{morton_encode_u64_unorm, morton_encode_u128_unorm};
 use obvhs::ploc::{PlocSearchDistance, SortPrecision};
 use rayon::prelude::*;
 
-use crate::geom::{prefetch, simd_enabled};
+use crate::geom::prefetch;
+use crate::geom::simd::simd_enabled;
 
 /// Nodes per block of the search: a block's cost rows (search distance
 /// times this, plus the distance, floats) stay in the L1 and L2 caches.

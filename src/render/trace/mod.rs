@@ -12,10 +12,11 @@
 
 /// Defines a kernel three times over one `#[inline(always)]` body `$imp`:
 /// `$name`, which runs the build for AVX2 and FMA where the CPU has them
-/// ([`crate::geom::simd_enabled`]) and the baseline build elsewhere;
+/// ([`crate::geom::simd::simd_enabled`]) and the baseline build elsewhere;
 /// `$avx2`, that build for AVX2 and FMA; and `$scalar`, the baseline build,
 /// whatever the CPU (public, so tests can hold the two builds to the same
-/// answers).
+/// answers). `$imp` takes the build's instruction set
+/// ([`crate::geom::simd::Simd`]) before its arguments.
 macro_rules! dispatched {
     (
         $(#[$doc:meta])*
@@ -26,7 +27,7 @@ macro_rules! dispatched {
         #[inline]
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
-            if $crate::geom::simd_enabled() {
+            if $crate::geom::simd::simd_enabled() {
                 // SAFETY: the CPU has AVX2 and FMA (checked just above).
                 return unsafe { $avx2($($arg),*) };
             }
@@ -40,12 +41,13 @@ macro_rules! dispatched {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,fma")]
         unsafe fn $avx2($($arg: $ty),*) $(-> $ret)? {
-            $imp($($arg),*)
+            // SAFETY: this function's callers guarantee AVX2 and FMA.
+            $imp(unsafe { $crate::geom::simd::Avx2::new_unchecked() }, $($arg),*)
         }
 
         #[doc = concat!("[`", stringify!($name), "`](fn@", stringify!($name), ") in the baseline build, whatever the CPU.")]
         $vis fn $scalar($($arg: $ty),*) $(-> $ret)? {
-            $imp($($arg),*)
+            $imp($crate::geom::simd::Baseline, $($arg),*)
         }
     };
 }
@@ -59,6 +61,7 @@ use obvhs::traverse;
 use super::scene::{Blas, Instance, InstanceShape, RenderScene};
 use super::surface::{alpha, triangle_attributes};
 use crate::geom::intersect;
+use crate::geom::simd::Simd;
 use crate::material::AlphaMode;
 
 /// A closest hit. `instance == NO_HIT` is a miss.
@@ -170,8 +173,14 @@ pub fn hit_key(instance: u32, prim: u32) -> u64 {
 
 /// Closest triangle of `blas` along a local ray, `t < t_max`, or `None`.
 #[inline]
-pub fn blas_closest(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32, f32, f32)> {
-    blas_closest_by(blas, o, d, t_max, |_| true)
+pub fn blas_closest(
+    isa: impl Simd,
+    blas: &Blas,
+    o: Vec3A,
+    d: Vec3A,
+    t_max: f32,
+) -> Option<(f32, u32, f32, f32)> {
+    blas_closest_by(isa, blas, o, d, t_max, |_| true)
 }
 
 /// A triangle hit, for deciding whether it counts.
@@ -189,6 +198,7 @@ pub struct TriangleHit {
 /// nearest, and of equally near ones the lowest primitive index.
 #[inline(always)]
 fn blas_closest_by(
+    isa: impl Simd,
     blas: &Blas,
     o: Vec3A,
     d: Vec3A,
@@ -204,7 +214,7 @@ fn blas_closest_by(
         blas.bvh,
         node,
         state,
-        node.hits_prefetch(&blas.bvh.nodes, &ray, state.oct_inv4),
+        node.hits_prefetch(isa, &blas.bvh.nodes, &ray, state.oct_inv4),
         {
             let prim = state.primitive_id;
             let [p0, p1, p2] = blas.triangles[prim as usize];
@@ -248,13 +258,14 @@ fn counts(scene: &RenderScene, inst: &Instance, blas: &Blas, h: TriangleHit, sha
 
 /// Whether any triangle of `blas` is hit before `t_max`.
 #[inline]
-pub fn blas_any(blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
-    blas_any_by(blas, o, d, t_max, |_| true)
+pub fn blas_any(isa: impl Simd, blas: &Blas, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+    blas_any_by(isa, blas, o, d, t_max, |_| true)
 }
 
 /// [`blas_any`] counting only the hits `accept` allows.
 #[inline(always)]
 fn blas_any_by(
+    isa: impl Simd,
     blas: &Blas,
     o: Vec3A,
     d: Vec3A,
@@ -270,7 +281,7 @@ fn blas_any_by(
             blas.bvh,
             node,
             state,
-            node.hits_prefetch(&blas.bvh.nodes, &ray, state.oct_inv4),
+            node.hits_prefetch(isa, &blas.bvh.nodes, &ray, state.oct_inv4),
             {
                 let [p0, p1, p2] = blas.triangles[state.primitive_id as usize];
                 if let Some(h) = intersect::triangle(o, d, p0, p1, p2, t_max)
@@ -295,6 +306,7 @@ fn blas_any_by(
 /// caller ranks it: the result may lie a little beyond `t_max`).
 #[inline(always)]
 fn intersect_instance(
+    isa: impl Simd,
     scene: &RenderScene,
     inst: &Instance,
     o: Vec3A,
@@ -315,11 +327,11 @@ fn intersect_instance(
         InstanceShape::Mesh(m) => {
             let blas = &scene.meshes[m as usize];
             if inst.filtered {
-                blas_closest_by(blas, ol, dl, tl_max, |h| {
+                blas_closest_by(isa, blas, ol, dl, tl_max, |h| {
                     counts(scene, inst, blas, h, false)
                 })
             } else {
-                blas_closest(blas, ol, dl, tl_max)
+                blas_closest(isa, blas, ol, dl, tl_max)
             }
         }
     };
@@ -327,20 +339,27 @@ fn intersect_instance(
 }
 
 #[inline(always)]
-fn occludes_instance(scene: &RenderScene, inst: &Instance, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+fn occludes_instance(
+    isa: impl Simd,
+    scene: &RenderScene,
+    inst: &Instance,
+    o: Vec3A,
+    d: Vec3A,
+    t_max: f32,
+) -> bool {
     match inst.shape {
         InstanceShape::Mesh(m) => {
             let (ol, dl, dt) = inst.to_local.ray(o, d);
             let blas = &scene.meshes[m as usize];
             if inst.filtered {
-                blas_any_by(blas, ol, dl, t_max - dt, |h| {
+                blas_any_by(isa, blas, ol, dl, t_max - dt, |h| {
                     counts(scene, inst, blas, h, true)
                 })
             } else {
-                blas_any(blas, ol, dl, t_max - dt)
+                blas_any(isa, blas, ol, dl, t_max - dt)
             }
         }
-        _ => intersect_instance(scene, inst, o, d, t_max).is_some_and(|h| h.0 < t_max),
+        _ => intersect_instance(isa, scene, inst, o, d, t_max).is_some_and(|h| h.0 < t_max),
     }
 }
 
@@ -358,22 +377,22 @@ dispatched! {
 }
 
 #[inline(always)]
-fn intersect_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
+fn intersect_impl(isa: impl Simd, scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     if !valid_ray(o, d) {
         return Hit::MISS;
     }
     let mut best = Best::new(t_max);
     for i in scene.bounded_count..scene.instances.len() as u32 {
-        let h = intersect_instance(scene, &scene.instances[i as usize], o, d, best.hit.t);
+        let h = intersect_instance(isa, scene, &scene.instances[i as usize], o, d, best.hit.t);
         best.offer(i, h);
     }
     let tlas = &scene.tlas;
     let mut ray = BoxRay::new(o, d, cull(best.hit.t));
     let mut state = tlas.new_traversal(ray.dir);
     let mut node;
-    traverse!(tlas, node, state, node.hits(&ray, state.oct_inv4), {
+    traverse!(tlas, node, state, node.hits(isa, &ray, state.oct_inv4), {
         let i = tlas.primitive_indices[state.primitive_id as usize];
-        let h = intersect_instance(scene, &scene.instances[i as usize], o, d, best.hit.t);
+        let h = intersect_instance(isa, scene, &scene.instances[i as usize], o, d, best.hit.t);
         if best.offer(i, h) {
             ray.t_max = cull(best.hit.t);
         }
@@ -440,13 +459,13 @@ dispatched! {
 }
 
 #[inline(always)]
-fn occluded_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
+fn occluded_impl(isa: impl Simd, scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     if !valid_ray(o, d) {
         // A ray that cannot be traced delivers no light.
         return true;
     }
     for inst in &scene.instances[scene.bounded_count as usize..] {
-        if occludes_instance(scene, inst, o, d, t_max) {
+        if occludes_instance(isa, scene, inst, o, d, t_max) {
             return true;
         }
     }
@@ -456,9 +475,9 @@ fn occluded_impl(scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     let mut node;
     let mut blocked = false;
     'search: {
-        traverse!(tlas, node, state, node.hits(&ray, state.oct_inv4), {
+        traverse!(tlas, node, state, node.hits(isa, &ray, state.oct_inv4), {
             let i = tlas.primitive_indices[state.primitive_id as usize];
-            if occludes_instance(scene, &scene.instances[i as usize], o, d, t_max) {
+            if occludes_instance(isa, scene, &scene.instances[i as usize], o, d, t_max) {
                 blocked = true;
                 break 'search;
             }

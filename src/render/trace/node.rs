@@ -20,8 +20,8 @@ use rayon::prelude::*;
 
 use super::BoxRay;
 use crate::geom::float::gamma;
-use crate::geom::intersect::sign_mask;
 use crate::geom::prefetch;
+use crate::geom::simd::Simd;
 
 /// Eight floats, one per child (or, in a packet, one per lane).
 pub type F8 = [f32; 8];
@@ -168,13 +168,13 @@ impl Node8 {
     /// plane chosen by the ray's direction, the far end widened by
     /// [`WIDEN_FAR`].
     #[inline(always)]
-    pub fn children_hit(&self, ray: &BoxRay) -> u8 {
-        self.children_entered(ray).0
+    pub fn children_hit(&self, isa: impl Simd, ray: &BoxRay) -> u8 {
+        self.children_entered(isa, ray).0
     }
 
     /// [`Node8::children_hit`], and where the ray enters each child.
     #[inline(always)]
-    pub fn children_entered(&self, ray: &BoxRay) -> (u8, F8) {
+    pub fn children_entered(&self, isa: impl Simd, ray: &BoxRay) -> (u8, F8) {
         let (o, inv) = (ray.origin, ray.inv_dir);
         let mut t_near = [0.0f32; 8];
         let mut t_far = [f32::INFINITY; 8];
@@ -189,22 +189,28 @@ impl Node8 {
         for f in &mut t_far {
             *f = min(*f * WIDEN_FAR, ray.t_max);
         }
-        (le_mask(&t_near, &t_far), t_near)
+        (isa.le_mask(&t_near, &t_far), t_near)
     }
 
     /// obvhs' hit mask for the children `ray` enters (see
     /// [`Node8::children_hit`]); a ray of octant `oct_inv4`.
     #[inline(always)]
-    pub fn hits(&self, ray: &BoxRay, oct_inv4: u32) -> u32 {
-        self.hit_mask(self.children_hit(ray), oct_inv4)
+    pub fn hits(&self, isa: impl Simd, ray: &BoxRay, oct_inv4: u32) -> u32 {
+        self.hit_mask(self.children_hit(isa, ray), oct_inv4)
     }
 
     /// [`Node8::hits`], first asking the memory system for the nodes of
     /// the inner children hit, so that they arrive while the others are
     /// walked.
     #[inline(always)]
-    pub fn hits_prefetch(&self, nodes: &[Node8], ray: &BoxRay, oct_inv4: u32) -> u32 {
-        let m = self.children_hit(ray);
+    pub fn hits_prefetch(
+        &self,
+        isa: impl Simd,
+        nodes: &[Node8],
+        ray: &BoxRay,
+        oct_inv4: u32,
+    ) -> u32 {
+        let m = self.children_hit(isa, ray);
         let mut inner = m & self.imask;
         while inner != 0 {
             let c = inner.trailing_zeros() as usize;
@@ -272,19 +278,8 @@ impl Node8 {
     /// where `p - o_max >= 0`, the greatest elsewhere), its exit at most
     /// the mirror image. A NaN bound (`0 * inf`) is dropped, which only
     /// widens the interval, as the slab test drops it.
-    ///
-    /// Each lane's answer goes through `flags`, memory of the caller's:
-    /// from locals, the compiler split the lanes into the two four-wide
-    /// halves that the mask's SSE loads read. Counted on the shared primary
-    /// rays, a test took about 170 instructions that way and takes about
-    /// 120 eight lanes wide.
     #[inline(always)]
-    pub fn children_hit_interval(
-        &self,
-        rays: &RayInterval,
-        t_max: f32,
-        flags: &mut [i32; 8],
-    ) -> u8 {
+    pub fn children_hit_interval(&self, isa: impl Simd, rays: &RayInterval, t_max: f32) -> u8 {
         let mut t_near = [0.0f32; 8];
         let mut t_far = [f32::INFINITY; 8];
         for a in 0..3 {
@@ -307,10 +302,10 @@ impl Node8 {
                 t_far[c] = min(leave, t_far[c]);
             }
         }
-        for c in 0..8 {
-            flags[c] = -((t_near[c] <= min(t_far[c] * WIDEN_FAR, t_max)) as i32);
+        for f in &mut t_far {
+            *f = min(*f * WIDEN_FAR, t_max);
         }
-        sign_mask(flags)
+        isa.le_mask(&t_near, &t_far)
     }
 }
 
@@ -322,33 +317,6 @@ fn slab(t_near: &mut F8, t_far: &mut F8, near: &F8, far: &F8, o: f32, inv: f32) 
     for c in 0..8 {
         t_near[c] = max((near[c] - o) * inv, t_near[c]);
         t_far[c] = min((far[c] - o) * inv, t_far[c]);
-    }
-}
-
-/// The lanes where `a[i] <= b[i]`, as a bit mask.
-#[inline(always)]
-pub fn le_mask(a: &F8, b: &F8) -> u8 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_cmple_ps, _mm_loadu_ps, _mm_movemask_ps};
-        // SAFETY: SSE is part of the x86-64 baseline, and both loads read
-        // four floats inside an eight-float array.
-        unsafe {
-            let lo = _mm_cmple_ps(_mm_loadu_ps(a.as_ptr()), _mm_loadu_ps(b.as_ptr()));
-            let hi = _mm_cmple_ps(
-                _mm_loadu_ps(a.as_ptr().add(4)),
-                _mm_loadu_ps(b.as_ptr().add(4)),
-            );
-            (_mm_movemask_ps(lo) | (_mm_movemask_ps(hi) << 4)) as u8
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let mut m = 0;
-        for i in 0..8 {
-            m |= ((a[i] <= b[i]) as u8) << i;
-        }
-        m
     }
 }
 
@@ -400,6 +368,7 @@ pub fn octant_inv4(dir: Vec3A) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::simd::Baseline;
     use obvhs::BvhBuildParams;
     use obvhs::cwbvh::builder::build_cwbvh_from_tris;
     use obvhs::triangle::Triangle;
@@ -587,7 +556,7 @@ mod tests {
                 };
                 let ray = BoxRay::new(o, d, t_max);
                 for node in &wide.nodes {
-                    let got = node.children_hit(&ray);
+                    let got = node.children_hit(Baseline, &ray);
                     for c in (0..8).filter(|&c| node.is_empty(c)) {
                         assert_eq!(got & (1 << c), 0, "scene {k}: an empty slot is hit");
                     }
@@ -688,8 +657,10 @@ mod tests {
                 let interval = RayInterval::new(&o, &inv, 0xff, negative);
                 let t_all = t_max.iter().fold(0.0f32, |a, &b| a.max(b));
                 for node in &wide.nodes {
-                    let got = node.children_hit_interval(&interval, t_all, &mut [0; 8]);
-                    let want = rays.iter().fold(0, |m, r| m | node.children_hit(r));
+                    let got = node.children_hit_interval(Baseline, &interval, t_all);
+                    let want = rays
+                        .iter()
+                        .fold(0, |m, r| m | node.children_hit(Baseline, r));
                     assert_eq!(
                         want & !got,
                         0,

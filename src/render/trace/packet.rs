@@ -43,11 +43,12 @@ use std::ops::Range;
 
 use glam::Vec3A;
 
-use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, le_mask, max, min};
+use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, max, min};
 use super::{BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, local_bound};
-use crate::geom::intersect::{self, Rays8, sign_mask};
+use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::Rays8Moved;
 use crate::geom::prefetch;
+use crate::geom::simd::Simd;
 use crate::render::rays::RayBatch;
 use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
 
@@ -93,7 +94,7 @@ impl Packet {
     /// others cleared by a bit mask, which is returned too (all ones in
     /// the `lanes`, zero in the others).
     #[inline(always)]
-    fn entering(moved: &Rays8Moved, lanes: u8) -> (Self, [u32; LANES]) {
+    fn entering(isa: impl Simd, moved: &Rays8Moved, lanes: u8) -> (Self, [u32; LANES]) {
         const BIT: [u32; LANES] = [1, 2, 4, 8, 16, 32, 64, 128];
         let keep: [u32; LANES] = std::array::from_fn(|i| {
             if lanes as u32 & BIT[i] != 0 {
@@ -108,7 +109,7 @@ impl Packet {
             // `BoxRay::new`: a zero component made +0.0, then inverted.
             *inv = masked(d.map(|x| 1.0 / (x + 0.0)), &keep);
         }
-        p.orient(lanes);
+        p.orient(isa, lanes);
         (p, keep)
     }
 
@@ -116,14 +117,14 @@ impl Packet {
     /// the box test sees it: by the sign of `inv`, where `-0.0` counts as
     /// positive).
     #[inline(always)]
-    fn orient(&mut self, active: u8) {
+    fn orient(&mut self, isa: impl Simd, active: u8) {
         let lead = active.trailing_zeros() as usize % LANES;
         self.uniform = true;
         for a in 0..3 {
             let neg = self.inv[a].map(|x| -x);
             // The lanes with inv < 0 (inv is never zero or NaN: a zero
             // direction component is made +0.0, its inverse +inf).
-            let m = !le_mask(&neg, &[0.0; LANES]);
+            let m = !isa.le_mask(&neg, &[0.0; LANES]);
             self.negative[a] = self.inv[a][lead] < 0.0;
             let want = if self.negative[a] { active } else { 0 };
             self.uniform &= m & active == want;
@@ -166,8 +167,6 @@ struct Entry {
 #[derive(Default)]
 struct Stack {
     packet: Vec<Entry>,
-    /// The interval test's lane flags ([`Node8::children_hit_interval`]).
-    flags: [i32; LANES],
     lane: Vec<(f32, u32)>,
     lanes: [Vec<(f32, u32)>; LANES],
 }
@@ -196,7 +195,7 @@ const INTERVAL_MIN_CHILDREN: u32 = 4;
 /// The lanes whose ray hits child `c` of `boxes`, and where each enters it:
 /// the slab test of [`Node8::children_hit`], lane by lane.
 #[inline(always)]
-fn child_lanes(boxes: &Node8, c: usize, rays: &Packet, t_near: &mut F8) -> u8 {
+fn child_lanes(isa: impl Simd, boxes: &Node8, c: usize, rays: &Packet, t_near: &mut F8) -> u8 {
     let mut t_far = [0.0f32; LANES];
     if rays.uniform {
         // Every lane enters through the same plane of each axis.
@@ -234,7 +233,7 @@ fn child_lanes(boxes: &Node8, c: usize, rays: &Packet, t_near: &mut F8) -> u8 {
             t_far[i] = min(far * WIDEN_FAR, rays.cull[i]);
         }
     }
-    le_mask(t_near, &t_far)
+    isa.le_mask(t_near, &t_far)
 }
 
 /// What a walk does at a primitive. A trait rather than a closure: its
@@ -249,7 +248,7 @@ trait Leaf {
     /// Visits primitive slot `prim` (an index into the BVH's primitive
     /// order) with the `lanes` whose ray reached it; may lower lanes'
     /// `cull` (closest hit); returns the lanes that are finished (any hit).
-    fn visit(&mut self, prim: u32, lanes: u8, rays: &mut Packet) -> u8;
+    fn visit(&mut self, isa: impl Simd, prim: u32, lanes: u8, rays: &mut Packet) -> u8;
 
     /// Asks for what visiting slot `prim` will read (nothing, unless
     /// overridden).
@@ -265,6 +264,7 @@ trait Leaf {
 /// lanes together (`walk_lanes`).
 #[inline(always)]
 fn walk<const DEFER: bool>(
+    isa: impl Simd,
     bvh: &Bvh8,
     rays: &mut Packet,
     mut active: u8,
@@ -276,7 +276,6 @@ fn walk<const DEFER: bool>(
     }
     let Stack {
         packet: stack,
-        flags,
         lane: lane_stack,
         lanes: lane_stacks,
     } = stack;
@@ -294,7 +293,7 @@ fn walk<const DEFER: bool>(
         t_near: [f32::NEG_INFINITY; LANES],
     });
     while let Some(e) = stack.pop() {
-        let m = e.lanes & active & le_mask(&e.t_near, &rays.cull);
+        let m = e.lanes & active & isa.le_mask(&e.t_near, &rays.cull);
         if m == 0 {
             continue;
         }
@@ -311,7 +310,7 @@ fn walk<const DEFER: bool>(
             }
             for i in lanes(m) {
                 if active & (1 << i) != 0 {
-                    active &= !walk_lane(bvh, rays, i, e.node, lane_stack, leaf);
+                    active &= !walk_lane(isa, bvh, rays, i, e.node, lane_stack, leaf);
                 }
             }
             if active == 0 {
@@ -325,7 +324,7 @@ fn walk<const DEFER: bool>(
         let occupied = node.occupied();
         let candidates = if rays.uniform && occupied.count_ones() >= INTERVAL_MIN_CHILDREN {
             let far = rays.cull.iter().fold(0.0f32, |a, &b| max(b, a));
-            node.children_hit_interval(rays.interval(), far, flags) & occupied
+            node.children_hit_interval(isa, rays.interval(), far) & occupied
         } else {
             occupied
         };
@@ -340,7 +339,7 @@ fn walk<const DEFER: bool>(
         let mut n = 0;
         for c in lanes(candidates) {
             let mut t_near = [0.0f32; LANES];
-            let hit = child_lanes(node, c, rays, &mut t_near) & m & active;
+            let hit = child_lanes(isa, node, c, rays, &mut t_near) & m & active;
             if hit == 0 {
                 continue;
             }
@@ -351,7 +350,7 @@ fn walk<const DEFER: bool>(
                     if reach == 0 {
                         break;
                     }
-                    active &= !leaf.visit(p, reach, rays);
+                    active &= !leaf.visit(isa, p, reach, rays);
                 }
                 if active == 0 {
                     return;
@@ -381,7 +380,7 @@ fn walk<const DEFER: bool>(
         }
     }
     if DEFER && alone & active != 0 {
-        walk_lanes(bvh, rays, alone & active, lane_stacks, leaf);
+        walk_lanes(isa, bvh, rays, alone & active, lane_stacks, leaf);
     }
 }
 
@@ -411,31 +410,51 @@ struct Leaves {
     len: usize,
 }
 
-/// One step of lane `i`'s walk on its own, with box ray `ray`: the node on
+/// Where a lane walking on its own is, besides its stack: its ray, as the
+/// one-ray node test takes it, and the leaves its last step left.
+#[derive(Clone, Copy)]
+struct Lane {
+    ray: BoxRay,
+    leaves: Leaves,
+}
+
+impl Lane {
+    /// Lane `i` of `rays`, starting.
+    #[inline(always)]
+    fn new(rays: &Packet, i: usize) -> Self {
+        Self {
+            ray: BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]),
+            leaves: Leaves::default(),
+        }
+    }
+}
+
+/// One step of lane `i`'s walk on its own, where `lane` says: the node on
 /// top of its `stack`, tested with the one-ray node test over its eight
 /// children; its leaves visited, its inner children pushed far to near
 /// (so the nearest is walked first) and their nodes prefetched.
 ///
-/// With `DEFER_LEAVES`, the leaves are prefetched and left in `leaves`, and
-/// visited by the lane's next step before it pops: the lane makes the same
+/// With `DEFER_LEAVES`, the leaves are prefetched and left in
+/// `lane.leaves`, and visited by the lane's next step before it pops: the lane makes the same
 /// triangle tests with the same `cull`, in the same order, and only the
 /// other lanes' steps run in between, which gives the triangles time to
 /// arrive.
 #[inline(always)]
 fn lane_step<const DEFER_LEAVES: bool>(
+    isa: impl Simd,
     bvh: &Bvh8,
     rays: &mut Packet,
     i: usize,
-    ray: &mut BoxRay,
+    lane: &mut Lane,
     stack: &mut Vec<(f32, u32)>,
-    leaves: &mut Leaves,
     leaf: &mut impl Leaf,
 ) -> Step {
+    let Lane { ray, leaves } = lane;
     if DEFER_LEAVES {
         let found = std::mem::take(leaves);
         for &(first, count) in &found.slots[..found.len] {
             for p in first..first + count {
-                if leaf.visit(p, 1 << i, rays) != 0 {
+                if leaf.visit(isa, p, 1 << i, rays) != 0 {
                     return Step::Finished;
                 }
             }
@@ -449,7 +468,7 @@ fn lane_step<const DEFER_LEAVES: bool>(
     }
     let node = &bvh.nodes[n as usize];
     ray.t_max = rays.cull[i];
-    let (hit, t_near) = node.children_entered(ray);
+    let (hit, t_near) = node.children_entered(isa, ray);
     let mut inner = [(0.0f32, 0u32); 8];
     let mut k = 0;
     for c in lanes(hit) {
@@ -464,7 +483,7 @@ fn lane_step<const DEFER_LEAVES: bool>(
                 continue;
             }
             for p in first..first + count {
-                if leaf.visit(p, 1 << i, rays) != 0 {
+                if leaf.visit(isa, p, 1 << i, rays) != 0 {
                     return Step::Finished;
                 }
             }
@@ -485,6 +504,7 @@ fn lane_step<const DEFER_LEAVES: bool>(
 /// with a packet; returns the lane's bit if `leaf` finished it.
 #[inline(always)]
 fn walk_lane(
+    isa: impl Simd,
     bvh: &Bvh8,
     rays: &mut Packet,
     i: usize,
@@ -492,11 +512,11 @@ fn walk_lane(
     stack: &mut Vec<(f32, u32)>,
     leaf: &mut impl Leaf,
 ) -> u8 {
-    let mut ray = BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]);
+    let mut lane = Lane::new(rays, i);
     stack.clear();
     stack.push((f32::NEG_INFINITY, root));
     loop {
-        match lane_step::<false>(bvh, rays, i, &mut ray, stack, &mut Leaves::default(), leaf) {
+        match lane_step::<false>(isa, bvh, rays, i, &mut lane, stack, leaf) {
             Step::Walked => {}
             Step::Done => return 0,
             Step::Finished => return 1 << i,
@@ -514,26 +534,17 @@ fn walk_lane(
 /// interleave with the others'.
 #[inline(always)]
 fn walk_lanes(
+    isa: impl Simd,
     bvh: &Bvh8,
     rays: &mut Packet,
     mut pending: u8,
     stacks: &mut [Vec<(f32, u32)>; LANES],
     leaf: &mut impl Leaf,
 ) {
-    let mut boxes: [BoxRay; LANES] =
-        std::array::from_fn(|i| BoxRay::new(rays.origin(i), rays.dir(i), rays.cull[i]));
-    let mut leaves = [Leaves::default(); LANES];
+    let mut walks: [Lane; LANES] = std::array::from_fn(|i| Lane::new(rays, i));
     while pending != 0 {
         for i in lanes(pending) {
-            let step = lane_step::<true>(
-                bvh,
-                rays,
-                i,
-                &mut boxes[i],
-                &mut stacks[i],
-                &mut leaves[i],
-                leaf,
-            );
+            let step = lane_step::<true>(isa, bvh, rays, i, &mut walks[i], &mut stacks[i], leaf);
             if step != Step::Walked {
                 pending &= !(1 << i);
             }
@@ -560,6 +571,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
     /// within `bound[i]`.
     #[inline(always)]
     fn search<const DEFER: bool>(
+        isa: impl Simd,
         blas: &'a Blas,
         rays: &mut Packet,
         active: u8,
@@ -577,7 +589,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
             found: 0,
         };
         rays.cull = bound.map(cull);
-        walk::<DEFER>(&blas.bvh, rays, active, stack, &mut s);
+        walk::<DEFER>(isa, &blas.bvh, rays, active, stack, &mut s);
         s
     }
 }
@@ -595,9 +607,9 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for ClosestTriangles<'_, A> {
     }
 
     #[inline(always)]
-    fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
+    fn visit(&mut self, isa: impl Simd, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
         let [p0, p1, p2] = self.blas.triangles[prim as usize];
-        let (found, hits) = intersect::triangle8(&rays.r, hit, p0, p1, p2, &rays.cull);
+        let (found, hits) = intersect::triangle8(isa, &rays.r, hit, p0, p1, p2, &rays.cull);
         for i in lanes(found) {
             let h = hits[i];
             if better(h.t, prim, self.t[i], self.prim[i])
@@ -633,6 +645,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
     /// Searches `blas` for the `active` lanes of local rays `rays`.
     #[inline(always)]
     fn search<const DEFER: bool>(
+        isa: impl Simd,
         blas: &'a Blas,
         rays: &mut Packet,
         active: u8,
@@ -647,7 +660,7 @@ impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
             blocked: 0,
         };
         rays.cull = t_max;
-        walk::<DEFER>(&blas.bvh, rays, active, stack, &mut s);
+        walk::<DEFER>(isa, &blas.bvh, rays, active, stack, &mut s);
         s.blocked
     }
 }
@@ -659,10 +672,10 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
     }
 
     #[inline(always)]
-    fn visit(&mut self, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
+    fn visit(&mut self, isa: impl Simd, prim: u32, hit: u8, rays: &mut Packet) -> u8 {
         let [p0, p1, p2] = self.blas.triangles[prim as usize];
         let mut done = 0;
-        let (found, hits) = intersect::triangle8(&rays.r, hit, p0, p1, p2, &self.t_max);
+        let (found, hits) = intersect::triangle8(isa, &rays.r, hit, p0, p1, p2, &self.t_max);
         for i in lanes(found) {
             let h = hits[i];
             if (self.accept)(TriangleHit {
@@ -712,7 +725,7 @@ fn column(src: &[f32], first: usize, n: usize) -> F8 {
 /// prepared, eight at a time: the other lanes are cleared by a bit mask
 /// rather than a branch, so that the loops run as vector code.
 #[inline(always)]
-fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
+fn load(isa: impl Simd, p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
     let (o, d) = (rays.origins(), rays.directions());
     let t = column(rays.t_max(), first, n);
     for a in 0..3 {
@@ -733,7 +746,7 @@ fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
             & !((d[0][i] == 0.0) & (d[1][i] == 0.0) & (d[2][i] == 0.0));
         *v = -(ok as i32);
     }
-    let active = sign_mask(&valid) & ((1u16 << n) - 1) as u8;
+    let active = isa.sign_mask(&valid) & ((1u16 << n) - 1) as u8;
     // All ones in an active lane, zero in the others: `x & keep` is `x`
     // there and `+0.0` elsewhere. The lanes' flags are that already (the
     // lanes past `n` hold a zero direction, so they are not valid): taken
@@ -752,7 +765,7 @@ fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
     }
     p.cull = masked(t, &keep);
     (p.r.kz, p.r.sx, p.r.sy, p.r.sz) = ([0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-    p.orient(active);
+    p.orient(isa, active);
     active
 }
 
@@ -766,16 +779,22 @@ fn load(p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
 /// [`intersect::plane8`]), eight lanes at once; and each lane's parameter
 /// shift, which the hit keeps (see [`Hit::u`]).
 #[inline(always)]
-fn analytic_hits(inst: &Instance, world: &Packet, lanes: u8, t: &F8) -> (u8, F8, F8) {
+fn analytic_hits(
+    isa: impl Simd,
+    inst: &Instance,
+    world: &Packet,
+    lanes: u8,
+    t: &F8,
+) -> (u8, F8, F8) {
     let local = inst.to_local.ray8(&world.r.o, &world.r.d);
     let bound: F8 = std::array::from_fn(|i| local_bound(t[i], local.dt[i]));
     let (o, d) = (&local.o, &local.d);
     let (found, t_local) = match inst.shape {
-        InstanceShape::Sphere { radius } => intersect::sphere8(o, d, lanes, radius, &bound),
+        InstanceShape::Sphere { radius } => intersect::sphere8(isa, o, d, lanes, radius, &bound),
         InstanceShape::Quad { half_x, half_z } => {
-            intersect::quad8(o, d, lanes, half_x, half_z, &bound)
+            intersect::quad8(isa, o, d, lanes, half_x, half_z, &bound)
         }
-        InstanceShape::Plane => intersect::plane8(o, d, lanes, &bound),
+        InstanceShape::Plane => intersect::plane8(isa, o, d, lanes, &bound),
         InstanceShape::Mesh(_) => (0, [0.0; LANES]),
     };
     (
@@ -824,13 +843,13 @@ impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
     /// Offers each of the `hit` lanes its closest hit on instance `ii`
     /// (bounded or not).
     #[inline(always)]
-    fn visit_instance(&mut self, ii: u32, hit: u8, world: &mut Packet) {
+    fn visit_instance(&mut self, isa: impl Simd, ii: u32, hit: u8, world: &mut Packet) {
         let scene = self.scene;
         let inst = &scene.instances[ii as usize];
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
             _ => {
-                let (found, t, dt) = analytic_hits(inst, world, hit, &self.t);
+                let (found, t, dt) = analytic_hits(isa, inst, world, hit, &self.t);
                 for i in lanes(found) {
                     self.offer(i, ii, Some((t[i], 0, dt[i], 0.0)), world);
                 }
@@ -839,20 +858,28 @@ impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
         };
         let blas = &scene.meshes[m as usize];
         let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
-        let (mut local, keep) = Packet::entering(&moved, hit);
+        let (mut local, keep) = Packet::entering(isa, &moved, hit);
         let bound = masked(
             std::array::from_fn(|i| local_bound(self.t[i], moved.dt[i])),
             &keep,
         );
         let stack = &mut *self.stack;
         let (t, prim, b1, b2, found) = if inst.filtered {
-            let f = ClosestTriangles::search::<DEFER>(blas, &mut local, hit, &bound, stack, |h| {
-                counts(scene, inst, blas, h, false)
-            });
+            let f =
+                ClosestTriangles::search::<DEFER>(isa, blas, &mut local, hit, &bound, stack, |h| {
+                    counts(scene, inst, blas, h, false)
+                });
             (f.t, f.prim, f.b1, f.b2, f.found)
         } else {
-            let f =
-                ClosestTriangles::search::<DEFER>(blas, &mut local, hit, &bound, stack, |_| true);
+            let f = ClosestTriangles::search::<DEFER>(
+                isa,
+                blas,
+                &mut local,
+                hit,
+                &bound,
+                stack,
+                |_| true,
+            );
             (f.t, f.prim, f.b1, f.b2, f.found)
         };
         for i in lanes(found) {
@@ -864,8 +891,13 @@ impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
 
 impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
     #[inline(always)]
-    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
-        self.visit_instance(self.scene.tlas.primitive_indices[p as usize], hit, world);
+    fn visit(&mut self, isa: impl Simd, p: u32, hit: u8, world: &mut Packet) -> u8 {
+        self.visit_instance(
+            isa,
+            self.scene.tlas.primitive_indices[p as usize],
+            hit,
+            world,
+        );
         0
     }
 }
@@ -873,6 +905,7 @@ impl<const DEFER: bool> Leaf for ClosestInstances<'_, DEFER> {
 /// The closest hits of rays `first..first + n` (`n <= 8`) as one packet.
 #[inline(always)]
 fn intersect_packet<const DEFER: bool>(
+    isa: impl Simd,
     scene: &RenderScene,
     world: &mut Packet,
     active: u8,
@@ -887,12 +920,12 @@ fn intersect_packet<const DEFER: bool>(
     };
     // The instances outside the TLAS (infinite planes) first.
     for ii in scene.bounded_count..scene.instances.len() as u32 {
-        best.visit_instance(ii, active, world);
+        best.visit_instance(isa, ii, active, world);
     }
     // Every lane at once: an inactive lane was loaded with a zero bound,
     // which no hit lowered, and `cull(0) = 0` leaves it as it is.
     world.cull = best.t.map(cull);
-    walk::<false>(&scene.tlas, world, active, &mut stacks.tlas, &mut best);
+    walk::<false>(isa, &scene.tlas, world, active, &mut stacks.tlas, &mut best);
     best.hits
 }
 
@@ -908,32 +941,38 @@ impl<const DEFER: bool> AnyInstance<'_, DEFER> {
     /// Which of the `hit` lanes instance `inst` (bounded or not) blocks;
     /// records them in `blocked`.
     #[inline(always)]
-    fn visit_instance(&mut self, inst: &Instance, hit: u8, world: &mut Packet) -> u8 {
+    fn visit_instance(
+        &mut self,
+        isa: impl Simd,
+        inst: &Instance,
+        hit: u8,
+        world: &mut Packet,
+    ) -> u8 {
         let scene = self.scene;
         let m = match inst.shape {
             InstanceShape::Mesh(m) => m,
             _ => {
-                let (found, t, _) = analytic_hits(inst, world, hit, &self.t_max);
+                let (found, t, _) = analytic_hits(isa, inst, world, hit, &self.t_max);
                 let mut before = [0i32; LANES];
                 for (b, (t, t_max)) in before.iter_mut().zip(t.iter().zip(&self.t_max)) {
                     *b = -((t < t_max) as i32);
                 }
-                let done = found & sign_mask(&before);
+                let done = found & isa.sign_mask(&before);
                 self.blocked |= done;
                 return done;
             }
         };
         let blas = &scene.meshes[m as usize];
         let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
-        let (mut local, keep) = Packet::entering(&moved, hit);
+        let (mut local, keep) = Packet::entering(isa, &moved, hit);
         let tl = masked(std::array::from_fn(|i| self.t_max[i] - moved.dt[i]), &keep);
         let stack = &mut *self.stack;
         let done = if inst.filtered {
-            AnyTriangle::search::<DEFER>(blas, &mut local, hit, tl, stack, |h| {
+            AnyTriangle::search::<DEFER>(isa, blas, &mut local, hit, tl, stack, |h| {
                 counts(scene, inst, blas, h, true)
             })
         } else {
-            AnyTriangle::search::<DEFER>(blas, &mut local, hit, tl, stack, |_| true)
+            AnyTriangle::search::<DEFER>(isa, blas, &mut local, hit, tl, stack, |_| true)
         };
         self.blocked |= done;
         done
@@ -942,10 +981,10 @@ impl<const DEFER: bool> AnyInstance<'_, DEFER> {
 
 impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
     #[inline(always)]
-    fn visit(&mut self, p: u32, hit: u8, world: &mut Packet) -> u8 {
+    fn visit(&mut self, isa: impl Simd, p: u32, hit: u8, world: &mut Packet) -> u8 {
         let scene = self.scene;
         let inst = &scene.instances[scene.tlas.primitive_indices[p as usize] as usize];
-        self.visit_instance(inst, hit, world)
+        self.visit_instance(isa, inst, hit, world)
     }
 }
 
@@ -953,6 +992,7 @@ impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
 /// one packet.
 #[inline(always)]
 fn occluded_packet<const DEFER: bool>(
+    isa: impl Simd,
     scene: &RenderScene,
     world: &mut Packet,
     valid: u8,
@@ -970,11 +1010,11 @@ fn occluded_packet<const DEFER: bool>(
     for inst in &scene.instances[scene.bounded_count as usize..] {
         let open = valid & !any.blocked;
         if open != 0 {
-            any.visit_instance(inst, open, world);
+            any.visit_instance(isa, inst, open, world);
         }
     }
     let active = valid & !any.blocked;
-    walk::<false>(&scene.tlas, world, active, &mut stacks.tlas, &mut any);
+    walk::<false>(isa, &scene.tlas, world, active, &mut stacks.tlas, &mut any);
     any.blocked
 }
 
@@ -1030,6 +1070,7 @@ dispatched! {
 
 #[inline(always)]
 fn intersect_batch_impl(
+    isa: impl Simd,
     scene: &RenderScene,
     rays: &RayBatch,
     range: Range<usize>,
@@ -1038,11 +1079,11 @@ fn intersect_batch_impl(
 ) {
     let mut world = Packet::default();
     for (first, n) in groups(range) {
-        let active = load(&mut world, rays, first, n);
+        let active = load(isa, &mut world, rays, first, n);
         // Rays that part ways walk the BLASes' lower levels lane by lane,
         // all lanes together (`walk_lanes`).
         let hits = if world.uniform || !scene.lane_walks_together {
-            intersect_packet::<false>(scene, &mut world, active, stacks)
+            intersect_packet::<false>(isa, scene, &mut world, active, stacks)
         } else {
             intersect_packet_together(scene, &mut world, active, stacks)
         };
@@ -1065,6 +1106,7 @@ dispatched! {
 
 #[inline(always)]
 fn occluded_batch_impl(
+    isa: impl Simd,
     scene: &RenderScene,
     rays: &RayBatch,
     range: Range<usize>,
@@ -1073,9 +1115,9 @@ fn occluded_batch_impl(
 ) {
     let mut world = Packet::default();
     for (first, n) in groups(range) {
-        let valid = load(&mut world, rays, first, n);
+        let valid = load(isa, &mut world, rays, first, n);
         let blocked = if world.uniform || !scene.lane_walks_together {
-            occluded_packet::<false>(scene, &mut world, valid, n, stacks)
+            occluded_packet::<false>(isa, scene, &mut world, valid, n, stacks)
         } else {
             occluded_packet_together(scene, &mut world, valid, n, stacks)
         };

@@ -1,0 +1,227 @@
+//! Which vector instructions the eight-lane kernels run: the CPU check
+//! ([`simd_enabled`]), and the instruction set as a value ([`Simd`]) that
+//! the kernels take, so that their lane masks are one instruction in the
+//! AVX2 build and two in the baseline one.
+//!
+//! A kernel is compiled twice over one `#[inline(always)]` body, once in a
+//! function built for AVX2 and FMA and once for the baseline CPU, and the
+//! body cannot tell which it was inlined into. Where a loop over eight
+//! lanes ends in a bit mask, that mask's instructions decide how wide the
+//! compiler makes the loop: SSE's four-lane `movmskps` splits it into two
+//! four-wide halves even in the AVX2 build, where AVX's eight-lane
+//! `vmovmskps` keeps it whole. So each build passes its instruction set as
+//! a token: [`Baseline`] (SSE2, part of every x86-64 CPU) or [`Avx2`],
+//! which exists only where the CPU has been found to support AVX2 and FMA
+//! (the way `pulp` and `std::simd`'s users make run-time dispatch sound).
+//! Both give the same masks, bit for bit.
+
+/// Whether this CPU runs the AVX2 + FMA build of the kernels (detected
+/// once; `WAVETRACE_SIMD=scalar` forces the baseline build, for
+/// comparisons).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub fn simd_enabled() -> bool {
+    use std::sync::OnceLock;
+    static ENABLED: OnceLock<bool> = OnceLock::new();
+    *ENABLED.get_or_init(|| {
+        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+    })
+}
+
+/// Whether this CPU runs a SIMD build of the kernels: never off x86-64.
+#[cfg(not(target_arch = "x86_64"))]
+#[inline]
+pub fn simd_enabled() -> bool {
+    false
+}
+
+/// An instruction set the eight-lane kernels are built for: the two lane
+/// masks every kernel's loops end in.
+pub trait Simd: Copy {
+    /// The lanes where `a[i] <= b[i]` (never where either is NaN), as a
+    /// bit mask.
+    fn le_mask(self, a: &[f32; 8], b: &[f32; 8]) -> u8;
+
+    /// The lanes of `v` whose sign bit is set, as a bit mask.
+    fn sign_mask(self, v: &[i32; 8]) -> u8;
+}
+
+/// The baseline instruction set: SSE2 on x86-64 (four lanes per mask
+/// instruction), plain code elsewhere.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Baseline;
+
+impl Simd for Baseline {
+    #[inline(always)]
+    fn le_mask(self, a: &[f32; 8], b: &[f32; 8]) -> u8 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_cmple_ps, _mm_loadu_ps, _mm_movemask_ps};
+            // SAFETY: SSE is part of the x86-64 baseline, and every load
+            // reads four floats inside an eight-float array.
+            unsafe {
+                let lo = _mm_cmple_ps(_mm_loadu_ps(a.as_ptr()), _mm_loadu_ps(b.as_ptr()));
+                let hi = _mm_cmple_ps(
+                    _mm_loadu_ps(a.as_ptr().add(4)),
+                    _mm_loadu_ps(b.as_ptr().add(4)),
+                );
+                (_mm_movemask_ps(lo) | (_mm_movemask_ps(hi) << 4)) as u8
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let mut m = 0;
+            for i in 0..8 {
+                m |= ((a[i] <= b[i]) as u8) << i;
+            }
+            m
+        }
+    }
+
+    #[inline(always)]
+    fn sign_mask(self, v: &[i32; 8]) -> u8 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_mm_castsi128_ps, _mm_loadu_si128, _mm_movemask_ps};
+            // SAFETY: SSE2 is part of the x86-64 baseline, and both loads
+            // read four integers inside an eight-integer array.
+            unsafe {
+                let p = v.as_ptr().cast();
+                let lo = _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128(p)));
+                let hi = _mm_movemask_ps(_mm_castsi128_ps(_mm_loadu_si128(p.add(1))));
+                (lo | (hi << 4)) as u8
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let mut m = 0;
+            for (i, &x) in v.iter().enumerate() {
+                m |= ((x < 0) as u8) << i;
+            }
+            m
+        }
+    }
+}
+
+/// AVX2 with FMA: eight lanes per mask instruction. A value of this type
+/// is the proof that the CPU supports both, which makes its methods safe;
+/// outside a function built for AVX2 they still run correctly, as calls.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx2(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    /// The token, unchecked.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[inline(always)]
+    pub unsafe fn new_unchecked() -> Self {
+        Self(())
+    }
+
+    /// The token, where this CPU supports AVX2 and FMA (whatever
+    /// `WAVETRACE_SIMD` says).
+    pub fn detect() -> Option<Self> {
+        (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"))
+            .then_some(Self(()))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Simd for Avx2 {
+    #[inline(always)]
+    fn le_mask(self, a: &[f32; 8], b: &[f32; 8]) -> u8 {
+        use std::arch::x86_64::{_CMP_LE_OQ, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_movemask_ps};
+        // SAFETY: `self` exists only where the CPU supports AVX2 (see
+        // `new_unchecked`), and each load reads one eight-float array.
+        unsafe {
+            let le = _mm256_cmp_ps::<_CMP_LE_OQ>(
+                _mm256_loadu_ps(a.as_ptr()),
+                _mm256_loadu_ps(b.as_ptr()),
+            );
+            _mm256_movemask_ps(le) as u8
+        }
+    }
+
+    #[inline(always)]
+    fn sign_mask(self, v: &[i32; 8]) -> u8 {
+        use std::arch::x86_64::{_mm256_castsi256_ps, _mm256_loadu_si256, _mm256_movemask_ps};
+        // SAFETY: as in `le_mask`; the load reads one eight-integer array.
+        unsafe {
+            _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_loadu_si256(v.as_ptr().cast()))) as u8
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The masks by their definitions, lane by lane.
+    fn le_reference(a: &[f32; 8], b: &[f32; 8]) -> u8 {
+        (0..8).fold(0, |m, i| m | (((a[i] <= b[i]) as u8) << i))
+    }
+
+    fn sign_reference(v: &[i32; 8]) -> u8 {
+        (0..8).fold(0, |m, i| m | (((v[i] < 0) as u8) << i))
+    }
+
+    /// Every instruction set's masks against the definitions, on random
+    /// bits and on the values where a comparison is easy to get wrong:
+    /// signed zeros, infinities, NaNs (quiet, signalling, negative),
+    /// subnormals and ties.
+    #[test]
+    fn masks_are_the_definitions_in_every_instruction_set() {
+        const SPECIAL: [f32; 12] = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::MIN_POSITIVE / 2.0,
+            f32::MAX,
+            f32::MIN,
+            1.0 + f32::EPSILON,
+        ];
+        let signalling = f32::from_bits(0x7f80_0001);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = Avx2::detect();
+        for case in 0..20_000 {
+            let (mut a, mut b, mut v) = ([0.0f32; 8], [0.0f32; 8], [0i32; 8]);
+            for i in 0..8 {
+                let r = next();
+                (a[i], b[i]) = match case % 3 {
+                    0 => (f32::from_bits(r as u32), f32::from_bits((r >> 32) as u32)),
+                    1 => (SPECIAL[r as usize % 12], SPECIAL[(r >> 8) as usize % 12]),
+                    _ => {
+                        let x = SPECIAL[r as usize % 12];
+                        (x, if r & 0x100 != 0 { x } else { signalling })
+                    }
+                };
+                v[i] = (r >> 16) as i32;
+            }
+            let (le, sign) = (le_reference(&a, &b), sign_reference(&v));
+            assert_eq!(Baseline.le_mask(&a, &b), le, "case {case}: {a:?} <= {b:?}");
+            assert_eq!(Baseline.sign_mask(&v), sign, "case {case}: {v:?}");
+            #[cfg(target_arch = "x86_64")]
+            if let Some(avx2) = avx2 {
+                assert_eq!(avx2.le_mask(&a, &b), le, "case {case}: {a:?} <= {b:?}");
+                assert_eq!(avx2.sign_mask(&v), sign, "case {case}: {v:?}");
+            }
+        }
+    }
+}
