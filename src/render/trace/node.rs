@@ -60,6 +60,9 @@ pub struct Node8 {
     pub primitive_base_idx: u32,
     pub imask: u8,
     pub child_meta: [u8; 8],
+    /// The child slots that are not empty (`child_meta` not zero), as a
+    /// bit mask: found once here rather than at every visit.
+    occupied: u8,
 }
 
 // `prefetch` asks for four cache lines: a node, 32-byte aligned, spans
@@ -86,6 +89,7 @@ impl Node8 {
             primitive_base_idx: node.primitive_base_idx,
             imask: node.imask,
             child_meta: node.child_meta,
+            occupied: (0..8).fold(0, |m, c| m | (u8::from(!node.is_child_empty(c)) << c)),
             ..Self::default()
         };
         for a in 0..3 {
@@ -113,7 +117,7 @@ impl Node8 {
     /// The child slots that are not empty, as a bit mask.
     #[inline(always)]
     pub fn occupied(&self) -> u8 {
-        (0..8).fold(0, |m, c| m | (u8::from(!self.is_empty(c)) << c))
+        self.occupied
     }
 
     /// Whether child slot `c` is empty.
