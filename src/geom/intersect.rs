@@ -438,8 +438,39 @@ impl Rays8 {
     }
 }
 
+/// Eight lanes' [`TriangleHit`]s, field by field: how [`triangle8`] hands
+/// them back, as its loop computes them (gathering them into eight
+/// structures took 3% of the shared primary rays' walk).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TriangleHits8 {
+    pub t: [f32; 8],
+    pub b0: [f32; 8],
+    pub b1: [f32; 8],
+    pub b2: [f32; 8],
+}
+
+impl TriangleHits8 {
+    /// Lane `i`'s hit.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> TriangleHit {
+        TriangleHit {
+            t: self.t[i],
+            b0: self.b0[i],
+            b1: self.b1[i],
+            b2: self.b2[i],
+        }
+    }
+
+    /// Puts `h` in lane `i`.
+    #[inline(always)]
+    fn set(&mut self, i: usize, h: TriangleHit) {
+        (self.t[i], self.b0[i], self.b1[i], self.b2[i]) = (h.t, h.b0, h.b1, h.b2);
+    }
+}
+
 /// [`triangle`]'s answers for one triangle and the `lanes` (a bit mask) of
-/// `rays`, lane `i` within `t_max[i]`: the lanes hit, and their hits.
+/// `rays`, lane `i` within `t_max[i]`: the lanes hit, and their hits
+/// (meaningful only in those lanes).
 ///
 /// Every lane runs [`triangle`]'s arithmetic, operation for operation, in
 /// a loop over the lanes that compiles to eight-wide instructions under the
@@ -456,28 +487,21 @@ pub fn triangle8(
     p1: Vec3A,
     p2: Vec3A,
     t_max: &[f32; 8],
-) -> (u8, [TriangleHit; 8]) {
-    const NONE: TriangleHit = TriangleHit {
-        t: 0.0,
-        b0: 0.0,
-        b1: 0.0,
-        b2: 0.0,
-    };
+) -> (u8, TriangleHits8) {
+    let mut out = TriangleHits8::default();
     if lanes.count_ones() == 1 {
         // One lane (a packet's lane walked on alone): the one-ray test.
         let i = lanes.trailing_zeros() as usize;
         return match triangle_sheared(rays.origin(i), rays.shear(i), p0, p1, p2, t_max[i]) {
             Some(h) => {
-                let mut hits = [NONE; 8];
-                hits[i] = h;
-                (lanes, hits)
+                out.set(i, h);
+                (lanes, out)
             }
-            None => (0, [NONE; 8]),
+            None => (0, out),
         };
     }
     let mut hit = [0i32; 8];
     let mut slow = [0i32; 8];
-    let (mut t, mut b0, mut b1, mut b2) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8], [0.0f32; 8]);
     let sel = |c: bool, a: f32, b: f32| if c { a } else { b };
     for i in 0..8 {
         let k = rays.kz[i];
@@ -529,28 +553,19 @@ pub fn triangle8(
         let finite = ti.abs() < f32::INFINITY;
         slow[i] = -((exact_zero || (!rejected && near_origin)) as i32);
         hit[i] = -((!exact_zero && !rejected && !near_origin && finite) as i32);
-        t[i] = ti;
-        b0[i] = e0 * inv_det;
-        b1[i] = e1 * inv_det;
-        b2[i] = e2 * inv_det;
+        out.t[i] = ti;
+        out.b0[i] = e0 * inv_det;
+        out.b1[i] = e1 * inv_det;
+        out.b2[i] = e2 * inv_det;
     }
     let slow = isa.sign_mask(&slow) & lanes;
     let mut found = isa.sign_mask(&hit) & lanes & !slow;
-    let mut out = [NONE; 8];
-    for i in 0..8 {
-        out[i] = TriangleHit {
-            t: t[i],
-            b0: b0[i],
-            b1: b1[i],
-            b2: b2[i],
-        };
-    }
     let mut rest = slow;
     while rest != 0 {
         let i = rest.trailing_zeros() as usize;
         rest &= rest - 1;
         if let Some(h) = triangle_sheared(rays.origin(i), rays.shear(i), p0, p1, p2, t_max[i]) {
-            out[i] = h;
+            out.set(i, h);
             found |= 1 << i;
         }
     }
@@ -804,7 +819,7 @@ mod tests {
         p1: Vec3A,
         p2: Vec3A,
         t_max: &[f32; 8],
-    ) -> (u8, [TriangleHit; 8]) {
+    ) -> (u8, TriangleHits8) {
         // SAFETY: this function's callers guarantee AVX2 and FMA.
         let avx2 = unsafe { Avx2::new_unchecked() };
         triangle8(avx2, rays, lanes, p0, p1, p2, t_max)
@@ -875,19 +890,20 @@ mod tests {
                 // SAFETY: the CPU has AVX2 and FMA (checked just above).
                 let wide = unsafe { triangle8_avx2(&rays, lanes, p0, p1, p2, &t_max) };
                 assert_eq!(wide.0, found, "case {case}");
-                for (i, h) in hits.iter().enumerate() {
+                for i in 0..8 {
                     if found & (1 << i) != 0 {
-                        assert_eq!(bits(Some(wide.1[i])), bits(Some(*h)), "case {case}");
+                        let (wide, h) = (wide.1.lane(i), hits.lane(i));
+                        assert_eq!(bits(Some(wide)), bits(Some(h)), "case {case}");
                     }
                 }
             }
-            for i in 0..8 {
+            for (i, &t_max) in t_max.iter().enumerate() {
                 if lanes & (1 << i) == 0 {
                     assert_eq!(found & (1 << i), 0);
                     continue;
                 }
-                let single = triangle(rays.origin(i), rays.dir(i), p0, p1, p2, t_max[i]);
-                let packet = (found & (1 << i) != 0).then_some(hits[i]);
+                let single = triangle(rays.origin(i), rays.dir(i), p0, p1, p2, t_max);
+                let packet = (found & (1 << i) != 0).then_some(hits.lane(i));
                 assert_eq!(bits(packet), bits(single), "case {case} lane {i}");
                 paths[kind.min(3)] += single.is_some() as usize;
             }

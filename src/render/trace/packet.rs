@@ -611,7 +611,7 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for ClosestTriangles<'_, A> {
         let [p0, p1, p2] = self.blas.triangles[prim as usize];
         let (found, hits) = intersect::triangle8(isa, &rays.r, hit, p0, p1, p2, &rays.cull);
         for i in lanes(found) {
-            let h = hits[i];
+            let h = hits.lane(i);
             if better(h.t, prim, self.t[i], self.prim[i])
                 && (self.accept)(TriangleHit {
                     prim,
@@ -677,7 +677,7 @@ impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
         let mut done = 0;
         let (found, hits) = intersect::triangle8(isa, &rays.r, hit, p0, p1, p2, &self.t_max);
         for i in lanes(found) {
-            let h = hits[i];
+            let h = hits.lane(i);
             if (self.accept)(TriangleHit {
                 prim,
                 front: true,
