@@ -29,7 +29,10 @@ pub struct Surface {
     pub alpha: f32,
 }
 
-/// Reconstructs the surface point of `hit` for the ray `o + t d`.
+/// Reconstructs the surface point of `hit` for the ray `o + t d`. Always
+/// inlined, so that it is compiled for its caller's target features (the
+/// wave loop's shading stage has an AVX2 build).
+#[inline(always)]
 pub fn surface(scene: &RenderScene, o: Vec3A, d: Vec3A, hit: &Hit) -> Surface {
     let inst = &scene.instances[hit.instance as usize];
     // The hit's local ray, for the analytic shapes (a triangle's point

@@ -299,8 +299,51 @@ impl<'a> Stages<'a> {
     }
 
     /// Shades every hit of `wave`: local terms to the pixels, shadow
-    /// queries to `shadows`, admitted secondary rays to `next`.
+    /// queries to `shadows`, admitted secondary rays to `next`. Runs a
+    /// build for AVX2 and FMA where the CPU has them
+    /// ([`simd_enabled`](crate::geom::simd::simd_enabled)), with
+    /// [`surface`] and [`shade`] inlined into it: the same operations,
+    /// none fused (the compiler never contracts `a * b + c`), so the same
+    /// bits, in fewer instructions (classic scene, 320x180, 9 spp:
+    /// 724.4 M against 686.0 M in all).
     fn shade(
+        &mut self,
+        wave: &Wave,
+        hits: &[Hit],
+        next: &mut Wave,
+        shadows: &mut ShadowBatch,
+        area_shadows: &mut ShadowBatch,
+        area: &mut AreaScratch,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::geom::simd::simd_enabled() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.shade_avx2(wave, hits, next, shadows, area_shadows, area) };
+        }
+        self.shade_in(wave, hits, next, shadows, area_shadows, area)
+    }
+
+    /// [`Stages::shade`] built for AVX2 and FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn shade_avx2(
+        &mut self,
+        wave: &Wave,
+        hits: &[Hit],
+        next: &mut Wave,
+        shadows: &mut ShadowBatch,
+        area_shadows: &mut ShadowBatch,
+        area: &mut AreaScratch,
+    ) {
+        self.shade_in(wave, hits, next, shadows, area_shadows, area)
+    }
+
+    /// [`Stages::shade`]'s body, for either build.
+    #[inline(always)]
+    fn shade_in(
         &mut self,
         wave: &Wave,
         hits: &[Hit],
