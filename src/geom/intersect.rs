@@ -440,7 +440,7 @@ impl Rays8 {
 
 /// Eight lanes' [`TriangleHit`]s, field by field: how [`triangle8`] hands
 /// them back, as its loop computes them (gathering them into eight
-/// structures took 3% of the shared primary rays' walk).
+/// structures had cost 4% of the shared primary rays' walk).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TriangleHits8 {
     pub t: [f32; 8],
@@ -897,12 +897,12 @@ mod tests {
                     }
                 }
             }
-            for (i, &t_max) in t_max.iter().enumerate() {
+            for (i, &t) in t_max.iter().enumerate() {
                 if lanes & (1 << i) == 0 {
                     assert_eq!(found & (1 << i), 0);
                     continue;
                 }
-                let single = triangle(rays.origin(i), rays.dir(i), p0, p1, p2, t_max);
+                let single = triangle(rays.origin(i), rays.dir(i), p0, p1, p2, t);
                 let packet = (found & (1 << i) != 0).then_some(hits.lane(i));
                 assert_eq!(bits(packet), bits(single), "case {case} lane {i}");
                 paths[kind.min(3)] += single.is_some() as usize;
