@@ -25,7 +25,7 @@
 //! [`RayTransform::ray8`]: crate::geom::offset::RayTransform::ray8
 //!
 //! Rays that part ways leave the packet: a node that at most
-//! `LANE_WALK_MAX` (two) lanes reach is walked by each of them alone, with the
+//! `LANE_WALK_MAX` (one) lane reaches is walked by that lane alone, with the
 //! one-ray node test over eight children at once (Benthin, Wald, Woop,
 //! Ernst and Mark 2012). So coherent rays (camera rays of neighbouring
 //! pixels, shadow rays toward one light) share the whole walk, and
@@ -197,8 +197,10 @@ pub struct PacketStacks {
 /// alone, with the one-ray node test (eight children at once), instead of
 /// the packet's (eight lanes at once, child by child): the switch of
 /// Benthin, Wald, Woop, Ernst and Mark 2012, "Combining single and packet
-/// ray tracing for arbitrary ray distributions".
-const LANE_WALK_MAX: u32 = 2;
+/// ray tracing for arbitrary ray distributions". One rather than two: the
+/// shared primary rays took 1.7% fewer instructions (0.977 -> 0.961 G) and
+/// 1.03x less time, shadow and incoherent rays the same time.
+const LANE_WALK_MAX: u32 = 1;
 
 /// A node with at least this many children is first tested against the
 /// packet as one interval (where the lanes share an octant): that test
@@ -626,7 +628,8 @@ impl<'a, A: Fn(TriangleHit) -> bool> ClosestTriangles<'a, A> {
 impl<A: Fn(TriangleHit) -> bool> Leaf for ClosestTriangles<'_, A> {
     /// Closest-hit lanes of mixed octants walk a large BLAS together from
     /// its root: measured on the shared incoherent rays, 1.1x as fast as
-    /// handing over only the nodes two lanes reach. (Any-hit lanes, which
+    /// handing over only the nodes at most two lanes reach (the switch for
+    /// every walk then). (Any-hit lanes, which
     /// stop at their first hit, gain from the packet's top levels.)
     const DEFER_MAX: u32 = LANES as u32;
 
