@@ -248,23 +248,14 @@ impl<'a> Stages<'a> {
         }
         while !ws.current.is_empty() {
             self.stats.waves += 1;
-            let Workspace {
-                current,
-                next,
-                hits,
-                shadows,
-                area_shadows,
-                area,
-                stacks,
-            } = ws;
-            observer.wave(current);
-            self.intersect(current, hits, stacks);
-            self.shade(current, hits, next, shadows, area_shadows, area);
-            observer.shadows(shadows);
-            self.shadow(shadows, stacks);
-            if !area_shadows.is_empty() {
-                observer.shadows(area_shadows);
-                self.area_shadow(area_shadows);
+            observer.wave(&ws.current);
+            self.intersect(&ws.current, &mut ws.hits, &mut ws.stacks);
+            self.shade(ws);
+            observer.shadows(&ws.shadows);
+            self.shadow(&ws.shadows, &mut ws.stacks);
+            if !ws.area_shadows.is_empty() {
+                observer.shadows(&ws.area_shadows);
+                self.area_shadow(&ws.area_shadows);
             }
             std::mem::swap(&mut ws.current, &mut ws.next);
             ws.next.clear();
@@ -298,29 +289,22 @@ impl<'a> Stages<'a> {
         );
     }
 
-    /// Shades every hit of `wave`: local terms to the pixels, shadow
-    /// queries to `shadows`, admitted secondary rays to `next`. Runs a
+    /// Shades every hit of the current wave (`ws.hits` its hits): local
+    /// terms to the pixels, shadow queries to `ws.shadows` and
+    /// `ws.area_shadows`, admitted secondary rays to `ws.next`. Runs a
     /// build for AVX2 and FMA where the CPU has them
     /// ([`simd_enabled`](crate::geom::simd::simd_enabled)), with
     /// [`surface`] and [`shade`] inlined into it: the same operations,
     /// none fused (the compiler never contracts `a * b + c`), so the same
     /// bits, in fewer instructions (classic scene, 320x180, 9 spp:
     /// 724.4 M against 686.0 M in all).
-    fn shade(
-        &mut self,
-        wave: &Wave,
-        hits: &[Hit],
-        next: &mut Wave,
-        shadows: &mut ShadowBatch,
-        area_shadows: &mut ShadowBatch,
-        area: &mut AreaScratch,
-    ) {
+    fn shade(&mut self, ws: &mut Workspace) {
         #[cfg(target_arch = "x86_64")]
         if crate::geom::simd::simd_enabled() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.shade_avx2(wave, hits, next, shadows, area_shadows, area) };
+            return unsafe { self.shade_avx2(ws) };
         }
-        self.shade_in(wave, hits, next, shadows, area_shadows, area)
+        self.shade_in(ws)
     }
 
     /// [`Stages::shade`] built for AVX2 and FMA.
@@ -329,29 +313,23 @@ impl<'a> Stages<'a> {
     /// The CPU must support AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn shade_avx2(
-        &mut self,
-        wave: &Wave,
-        hits: &[Hit],
-        next: &mut Wave,
-        shadows: &mut ShadowBatch,
-        area_shadows: &mut ShadowBatch,
-        area: &mut AreaScratch,
-    ) {
-        self.shade_in(wave, hits, next, shadows, area_shadows, area)
+    unsafe fn shade_avx2(&mut self, ws: &mut Workspace) {
+        self.shade_in(ws)
     }
 
     /// [`Stages::shade`]'s body, for either build.
     #[inline(always)]
-    fn shade_in(
-        &mut self,
-        wave: &Wave,
-        hits: &[Hit],
-        next: &mut Wave,
-        shadows: &mut ShadowBatch,
-        area_shadows: &mut ShadowBatch,
-        area: &mut AreaScratch,
-    ) {
+    fn shade_in(&mut self, ws: &mut Workspace) {
+        let Workspace {
+            current: wave,
+            next,
+            hits,
+            shadows,
+            area_shadows,
+            area,
+            ..
+        } = ws;
+        let wave = &*wave;
         shadows.clear();
         area_shadows.clear();
         let scene = self.scene;
