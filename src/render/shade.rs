@@ -109,8 +109,7 @@ pub(super) const SHADOW_END: f32 = 1.0 - 1e-4;
 /// rules), in the order reflected, refracted, passed. Handing the rays on
 /// as they are made, rather than as a returned set of options, keeps the
 /// wave loop from writing and reading back three rays per hit. Always
-/// inlined, as [`surface`](super::surface::surface) is, for the shading
-/// stage's AVX2 build.
+/// inlined, as [`surface`] is, for the shading stage's AVX2 build.
 #[inline(always)]
 pub fn shade(
     scene: &RenderScene,

@@ -34,7 +34,7 @@ macro_rules! dispatched {
             $scalar($($arg),*)
         }
 
-        #[doc = concat!("[`", stringify!($name), "`] built for AVX2 and FMA.")]
+        #[doc = concat!("[`", stringify!($name), "`](fn@", stringify!($name), ") built for AVX2 and FMA.")]
         ///
         /// # Safety
         /// The CPU must support AVX2 and FMA.

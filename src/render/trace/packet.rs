@@ -804,7 +804,7 @@ fn load(isa: impl Simd, p: &mut Packet, rays: &RayBatch, first: usize, n: usize)
 /// Which of the `lanes` of render-space packet `world` hit the analytic
 /// instance `inst` (a sphere, quad or plane; a mesh instance has none of
 /// these hits), each within what ranks no worse than a hit at `t[i]`, and
-/// each one's render-space `t`: lane for lane [`intersect_instance`]'s
+/// each one's render-space `t`: lane for lane [`intersect_instance`](super::intersect_instance)'s
 /// answer, bit for bit, from the same transform
 /// ([`RayTransform::ray8`](crate::geom::offset::RayTransform::ray8)), bound
 /// and shape test ([`intersect::sphere8`], [`intersect::quad8`],
