@@ -24,9 +24,7 @@ pub fn simd_enabled() -> bool {
     use std::sync::OnceLock;
     static ENABLED: OnceLock<bool> = OnceLock::new();
     *ENABLED.get_or_init(|| {
-        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
-            && std::is_x86_feature_detected!("avx2")
-            && std::is_x86_feature_detected!("fma")
+        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar") && Avx2::detect().is_some()
     })
 }
 

@@ -176,6 +176,16 @@ impl Node8 {
         self.children_entered(isa, ray).0
     }
 
+    /// Per axis, the rows of planes that rays whose direction has the
+    /// signs of `negative` enter these children through (`[0]`) and leave
+    /// through (`[1]`): chosen by index, once for the node, not by a
+    /// branch for each child.
+    #[inline(always)]
+    pub fn oriented_rows(&self, negative: &[bool; 3]) -> [[&F8; 3]; 2] {
+        let planes = [&self.lo, &self.hi];
+        std::array::from_fn(|k| std::array::from_fn(|a| &planes[negative[a] as usize ^ k][a]))
+    }
+
     /// [`Node8::children_hit`], and where the ray enters each child.
     #[inline(always)]
     pub fn children_entered(&self, isa: impl Simd, ray: &BoxRay) -> (u8, F8) {

@@ -208,18 +208,9 @@ const LANE_WALK_MAX: u32 = 1;
 /// cull several children.
 const INTERVAL_MIN_CHILDREN: u32 = 4;
 
-/// Per axis, the rows of `node`'s planes that rays whose direction has
-/// the signs of `negative` enter through (`[0]`) and leave through
-/// (`[1]`): chosen once for the node, not for each child.
-#[inline(always)]
-fn oriented_rows<'a>(node: &'a Node8, negative: &[bool; 3]) -> [[&'a F8; 3]; 2] {
-    let planes = [&node.lo, &node.hi];
-    std::array::from_fn(|k| std::array::from_fn(|a| &planes[negative[a] as usize ^ k][a]))
-}
-
 /// The lanes whose ray hits child `c` of `boxes`, and where each enters it:
 /// the slab test of [`Node8::children_hit`], lane by lane. `rows` are the
-/// node's [`oriented_rows`] for the packet's octant (read where its lanes
+/// node's [`Node8::oriented_rows`] for the packet's octant (read where its lanes
 /// share one).
 #[inline(always)]
 fn child_lanes(
@@ -367,7 +358,7 @@ fn walk<const DEFER: bool>(
         let base = stack.len();
         let mut keys = [0.0f32; 8];
         let mut n = 0;
-        let rows = oriented_rows(node, &rays.negative);
+        let rows = node.oriented_rows(&rays.negative);
         for c in lanes(candidates) {
             let mut t_near = [0.0f32; LANES];
             let hit = child_lanes(isa, node, &rows, c, rays, &mut t_near) & m & active;
