@@ -173,8 +173,12 @@ pub fn alpha(m: &Material, uv: &[Vec2; 2], vertex_alpha: f32) -> f32 {
 }
 
 /// The material's albedo at a surface point: its colour or checker, times
-/// its texture and the vertex colour.
-#[inline]
+/// its texture and the vertex colour. Always inlined, as [`surface`] is: left
+/// to the compiler, the shading stage's AVX2 build called it, with the
+/// surface written out to memory for it (classic scene, 320x180, 9 spp:
+/// 680.8 M instructions in all against 657.4 M inlined; glass_floor at
+/// 4 spp: 752.4 M against 733.7 M).
+#[inline(always)]
 pub fn albedo(scene: &RenderScene, m: &Material, s: &Surface) -> Vec3 {
     let mut a = base_albedo(scene, m, s.p) * s.color;
     if let Some(t) = &m.albedo_texture {
@@ -183,7 +187,7 @@ pub fn albedo(scene: &RenderScene, m: &Material, s: &Surface) -> Vec3 {
     a
 }
 
-#[inline]
+#[inline(always)]
 fn base_albedo(scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
     match m.albedo {
         Albedo::Solid(c) => c,
