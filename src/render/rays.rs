@@ -212,6 +212,11 @@ impl PathBatch {
 pub struct Wave {
     rays: RayBatch,
     paths: PathBatch,
+    /// How many of the rays are of each kind (indexed by `RayKind as
+    /// usize`), counted as they are added: one increment a push, where
+    /// counting the kind column at every wave, a `match` a ray, had been
+    /// 1.3% of the classic scene's instructions.
+    counts: [u64; 3],
 }
 
 impl Wave {
@@ -231,10 +236,16 @@ impl Wave {
     #[inline]
     pub fn clear(&mut self) {
         self.rays.clear();
+        self.counts = [0; 3];
     }
     fn grow_to(&mut self, cap: usize) {
         self.rays.grow_to(cap);
         self.paths.grow_to(cap);
+    }
+    /// How many of the wave's rays are of `kind`.
+    #[inline]
+    pub fn count(&self, kind: RayKind) -> u64 {
+        self.counts[kind as usize]
     }
     /// Adds a ray and what it carries. Always inlined, as
     /// [`RayBatch::push`].
@@ -261,6 +272,7 @@ impl Wave {
             self.paths.put(i, pixel, weight, depth, kind);
         }
         self.rays.len = i + 1;
+        self.counts[kind as usize] += 1;
     }
     /// Adds camera rays: one from the camera's origin (the render space's)
     /// in direction `(d[0][i], d[1][i], d[2][i])` for each `pixels[i]`
@@ -290,6 +302,7 @@ impl Wave {
         put8(&mut p.depth, first, n, &[0; 8]);
         put8(&mut p.kind, first, n, &[RayKind::Camera; 8]);
         r.len = first + n;
+        self.counts[RayKind::Camera as usize] += n as u64;
     }
     /// The rays. Private, with the shadow batch's, so that rays are added
     /// only with what they carry: every column of a batch has the same
@@ -430,6 +443,12 @@ mod tests {
                 shadows.push(d, o, t + 1.0, w * 2.0, p + 1);
             }
             assert_eq!((wave.len(), shadows.rays.len()), (n, n));
+            // Kinds cycle camera, reflection, refraction (`ray`), counted
+            // afresh after the clear.
+            let kinds = [RayKind::Camera, RayKind::Reflection, RayKind::Refraction];
+            for (j, kind) in kinds.into_iter().enumerate() {
+                assert_eq!(wave.count(kind), (n + 2 - j) as u64 / 3, "{kind:?}");
+            }
             assert_eq!(wave.rays.t_max().len(), n);
             let lengths = |c: [&[f32]; 3]| c.map(<[f32]>::len);
             assert_eq!(lengths(wave.rays.origins()), [n; 3]);
@@ -487,6 +506,10 @@ mod tests {
         wave.camera8(&d, &[0, 1, 2], w);
         wave.camera8(&d, &[3, 4], w);
         assert_eq!(wave.len(), 5);
+        assert_eq!(
+            [RayKind::Camera, RayKind::Reflection, RayKind::Refraction].map(|k| wave.count(k)),
+            [5, 0, 0]
+        );
         for k in 0..5 {
             // Each call's lanes from the first, in order.
             camera_ray(&wave, k, if k < 3 { k } else { k - 3 });

@@ -267,13 +267,9 @@ impl<'a> Stages<'a> {
         // packet's hits at once.
         hits.resize(wave.len(), Hit::MISS);
         let hits = &mut hits[..];
-        for &kind in wave.kind() {
-            match kind {
-                RayKind::Camera => self.stats.camera_rays += 1,
-                RayKind::Reflection => self.stats.reflection_rays += 1,
-                RayKind::Refraction => self.stats.refraction_rays += 1,
-            }
-        }
+        self.stats.camera_rays += wave.count(RayKind::Camera);
+        self.stats.reflection_rays += wave.count(RayKind::Reflection);
+        self.stats.refraction_rays += wave.count(RayKind::Refraction);
         intersect_batch(
             self.scene,
             wave.rays(),
