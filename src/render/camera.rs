@@ -57,9 +57,16 @@ pub fn sample_position(x: u32, y: u32, a: u32, b: u32, k: u32) -> (f32, f32) {
 #[inline(always)]
 pub fn grid_position(x: u32, y: u32, a: u32, b: u32, inv_k: f32) -> (f32, f32) {
     (
-        x as f32 + (a as f32 + 0.5) * inv_k,
-        y as f32 + (b as f32 + 0.5) * inv_k,
+        grid_coordinate(x as f32, a, inv_k),
+        grid_coordinate(y as f32, b, inv_k),
     )
+}
+
+/// One coordinate of [`grid_position`]: sub-sample `a` of the pixel whose
+/// coordinate (an integer) is `x`.
+#[inline(always)]
+pub fn grid_coordinate(x: f32, a: u32, inv_k: f32) -> f32 {
+    x + (a as f32 + 0.5) * inv_k
 }
 
 #[cfg(test)]

@@ -131,7 +131,7 @@ trait SampleSource {
 struct Samples<I>(I);
 
 impl<I: Iterator<Item = (f32, f32, u32)>> SampleSource for Samples<I> {
-    #[inline]
+    #[inline(always)]
     fn fill(&mut self, fx: &mut [f32; 8], fy: &mut [f32; 8], slots: &mut [u32; 8]) -> usize {
         let mut n = 0;
         for (x, y, slot) in self.0.by_ref().take(8) {
@@ -145,7 +145,11 @@ impl<I: Iterator<Item = (f32, f32, u32)>> SampleSource for Samples<I> {
 /// A tile's samples on the regular k x k sub-pixel grid, pixel by pixel in
 /// rows, each pixel's row by row: [`camera::sample_position`]'s points,
 /// counted out directly (with `1 / k` once) rather than through nested
-/// iterators.
+/// iterators. What a row of a pixel's samples shares (the pixel's `x` as a
+/// float, the row's `fy`, the slot) is worked out once a row, by the same
+/// operations as [`camera::grid_position`]'s, so to the same bits: worked out
+/// for every sample, it was 0.9% of the classic scene's instructions (320x180,
+/// 9 spp, 1 thread: 649.1 M in all, against 643.3 M).
 struct Grid {
     tile: Tile,
     k: u32,
@@ -155,11 +159,15 @@ struct Grid {
     y: u32,
     a: u32,
     b: u32,
+    /// The pixel's `x` as a float, its row's `fy` and its slot.
+    px: f32,
+    fy: f32,
+    slot: u32,
 }
 
 impl Grid {
     fn new(tile: Tile, k: u32) -> Self {
-        Self {
+        let mut grid = Self {
             tile,
             k,
             inv_k: 1.0 / k as f32,
@@ -172,19 +180,33 @@ impl Grid {
             },
             a: 0,
             b: 0,
-        }
+            px: 0.0,
+            fy: 0.0,
+            slot: 0,
+        };
+        grid.row();
+        grid
+    }
+
+    /// Works out what the samples of row `b` of pixel `(x, y)` share.
+    #[inline(always)]
+    fn row(&mut self) {
+        let (tile, inv_k) = (self.tile, self.inv_k);
+        self.px = (tile.x0 + self.x) as f32;
+        self.fy = camera::grid_coordinate((tile.y0 + self.y) as f32, self.b, inv_k);
+        self.slot = self.y * tile.width + self.x;
     }
 }
 
 impl SampleSource for Grid {
-    #[inline]
+    #[inline(always)]
     fn fill(&mut self, fx: &mut [f32; 8], fy: &mut [f32; 8], slots: &mut [u32; 8]) -> usize {
         let (tile, k, inv_k) = (self.tile, self.k, self.inv_k);
         let mut n = 0;
         while n < 8 && self.y < tile.height {
-            let (px, py) = (tile.x0 + self.x, tile.y0 + self.y);
-            (fx[n], fy[n]) = camera::grid_position(px, py, self.a, self.b, inv_k);
-            slots[n] = self.y * tile.width + self.x;
+            fx[n] = camera::grid_coordinate(self.px, self.a, inv_k);
+            fy[n] = self.fy;
+            slots[n] = self.slot;
             n += 1;
             self.a += 1;
             if self.a == k {
@@ -198,6 +220,7 @@ impl SampleSource for Grid {
                         self.y += 1;
                     }
                 }
+                self.row();
             }
         }
         n
@@ -226,26 +249,12 @@ impl<'a> Stages<'a> {
 
     fn trace_samples(
         &mut self,
-        mut samples: impl SampleSource,
+        samples: impl SampleSource,
         weight: f32,
         ws: &mut Workspace,
         observer: &mut impl WaveObserver,
     ) {
-        let inv_w = 1.0 / self.settings.width as f32;
-        let inv_h = 1.0 / self.settings.height as f32;
-        let sample_weight = Vec3::splat(weight);
-        let camera = &self.scene.camera;
-        // Camera rays eight at a time (`camera::directions8`).
-        ws.current.clear();
-        let (mut fx, mut fy, mut slots) = ([0.0; 8], [0.0; 8], [0; 8]);
-        loop {
-            let n = samples.fill(&mut fx, &mut fy, &mut slots);
-            if n == 0 {
-                break;
-            }
-            let d = camera::directions8(camera, &fx, &fy, inv_w, inv_h);
-            ws.current.camera8(&d, &slots[..n], sample_weight);
-        }
+        self.camera_wave(samples, weight, &mut ws.current);
         while !ws.current.is_empty() {
             self.stats.waves += 1;
             observer.wave(&ws.current);
@@ -259,6 +268,50 @@ impl<'a> Stages<'a> {
             }
             std::mem::swap(&mut ws.current, &mut ws.next);
             ws.next.clear();
+        }
+    }
+
+    /// Makes `wave` the camera rays of `samples`, of path weight `weight`,
+    /// eight at a time ([`camera::directions8`]). Runs a build for AVX2
+    /// and FMA where the CPU has them, as [`Stages::shade`] does, with the
+    /// sample source and the ray generation inlined into it: the same
+    /// operations, so the same bits (eight lanes a vector instruction
+    /// rather than four; 643.3 M instructions in all against 639.2 M).
+    fn camera_wave(&self, samples: impl SampleSource, weight: f32, wave: &mut Wave) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::geom::simd::simd_enabled() {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            return unsafe { self.camera_wave_avx2(samples, weight, wave) };
+        }
+        self.camera_wave_in(samples, weight, wave)
+    }
+
+    /// [`Stages::camera_wave`] built for AVX2 and FMA.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn camera_wave_avx2(&self, samples: impl SampleSource, weight: f32, wave: &mut Wave) {
+        self.camera_wave_in(samples, weight, wave)
+    }
+
+    /// [`Stages::camera_wave`]'s body, for either build.
+    #[inline(always)]
+    fn camera_wave_in(&self, mut samples: impl SampleSource, weight: f32, wave: &mut Wave) {
+        let inv_w = 1.0 / self.settings.width as f32;
+        let inv_h = 1.0 / self.settings.height as f32;
+        let sample_weight = Vec3::splat(weight);
+        let camera = &self.scene.camera;
+        wave.clear();
+        let (mut fx, mut fy, mut slots) = ([0.0; 8], [0.0; 8], [0; 8]);
+        loop {
+            let n = samples.fill(&mut fx, &mut fy, &mut slots);
+            if n == 0 {
+                break;
+            }
+            let d = camera::directions8(camera, &fx, &fy, inv_w, inv_h);
+            wave.camera8(&d, &slots[..n], sample_weight);
         }
     }
 
