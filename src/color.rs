@@ -123,6 +123,67 @@ pub fn srgb_encode(x: f32) -> f32 {
     }
 }
 
+/// The 8-bit sRGB code of a display value: `(srgb_encode(x) * 255 + 0.5)
+/// as u8`, [`Srgb8::code`]'s definition.
+#[inline]
+pub fn srgb8(x: f32) -> u8 {
+    (srgb_encode(x) * 255.0 + 0.5) as u8
+}
+
+/// [`srgb8`] without a power function: the code of `x` is the number of
+/// the 255 steps (the least `x` of each code from 1 to 255) at or below it.
+/// The steps are found once by bisection on the order of the floats, with
+/// [`srgb8`] itself, so that the codes are [`srgb8`]'s, bit for bit, for
+/// every input, as long as it never decreases (the tests check every float
+/// against it). An 8-bit image's writing was a `powf` a channel: 47-54 ms
+/// of the classic scene's 1.5 s at 1920x1080 on two threads.
+pub struct Srgb8 {
+    /// `steps[k]` is the least float of code `k` or more (`k >= 1`);
+    /// `steps[0]` is minus infinity, below every input.
+    steps: [f32; 256],
+}
+
+impl Default for Srgb8 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Srgb8 {
+    pub fn new() -> Self {
+        let mut steps = [f32::NEG_INFINITY; 256];
+        // Non-negative floats are ordered as their bits; every code is
+        // reached by 1.0 (255).
+        let one = 1.0f32.to_bits();
+        for (k, step) in steps.iter_mut().enumerate().skip(1) {
+            let (mut lo, mut hi) = (0u32, one);
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if usize::from(srgb8(f32::from_bits(mid))) >= k {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *step = f32::from_bits(lo);
+        }
+        Self { steps }
+    }
+
+    /// [`srgb8`] of `x`: eight comparisons (NaN is below every step, code
+    /// 0, as [`srgb8`] makes it).
+    #[inline]
+    pub fn code(&self, x: f32) -> u8 {
+        let mut k = 0;
+        for half in [128, 64, 32, 16, 8, 4, 2, 1] {
+            if x >= self.steps[k + half] {
+                k += half;
+            }
+        }
+        k as u8
+    }
+}
+
 /// Inverse of [`srgb_encode`] on [0, 1].
 #[inline]
 pub fn srgb_decode(v: f32) -> f32 {
@@ -165,6 +226,65 @@ mod tests {
         let want = 0.18 / ((4.0001f64.ln() + 1.0001f64.ln()) / 2.0).exp();
         assert!((auto_exposure(&two) as f64 - want).abs() < 1e-7);
         assert_eq!(auto_exposure(&[]), 1.0);
+    }
+
+    /// `Srgb8` against `srgb8` on the floats of bit patterns `bits`;
+    /// returns how many were checked.
+    fn srgb8_agrees(table: &Srgb8, bits: impl Iterator<Item = u32>) -> u64 {
+        let mut n = 0;
+        for b in bits {
+            let x = f32::from_bits(b);
+            assert_eq!(table.code(x), srgb8(x), "{x:e} ({b:#010x})");
+            n += 1;
+        }
+        n
+    }
+
+    /// The steps' table gives `srgb8`'s code around every step (4096 floats
+    /// either side), at special values, and on a spread of all floats.
+    #[test]
+    fn srgb8_table_is_the_formula_bit_for_bit() {
+        let table = Srgb8::new();
+        // Hand-computed codes: 18% grey is 118, the top of the toe
+        // (0.0031308, 12.92 x = 0.04045) is 10, 1 is 255.
+        assert_eq!(table.code(0.18), 118);
+        assert_eq!(table.code(0.003_130_8), 10);
+        assert_eq!(table.code(1.0), 255);
+        for x in [
+            0.0,
+            -0.0,
+            -1.0,
+            2.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            1e-45,
+        ] {
+            assert_eq!(table.code(x), srgb8(x), "{x:e}");
+        }
+        assert_eq!(table.code(f32::NAN), 0);
+        for k in 1..256 {
+            let b = table.steps[k].to_bits();
+            srgb8_agrees(&table, b.saturating_sub(4096)..b + 4096);
+            // A step is where the code reaches `k`, not past it.
+            assert_eq!(srgb8(table.steps[k]), k as u8);
+        }
+        // A spread over every bit pattern, negative floats and NaNs too.
+        let n = srgb8_agrees(&table, (0..=u32::MAX).step_by(997));
+        assert!(n > 4_000_000);
+    }
+
+    /// Every one of the 2^32 floats (20.7 s on two threads): the formula,
+    /// with this machine's `powf`, never decreases, so the table is exact.
+    #[test]
+    fn srgb8_table_is_the_formula_for_every_float() {
+        use rayon::prelude::*;
+        let table = Srgb8::new();
+        let n: u64 = (0..=u16::MAX as u32)
+            .into_par_iter()
+            .map(|hi| srgb8_agrees(&table, (hi << 16)..=(hi << 16 | 0xffff)))
+            .sum();
+        assert_eq!(n, 1 << 32);
     }
 
     #[test]

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use image::{ImageBuffer, ImageFormat, Rgb};
 use rayon::prelude::*;
 
-use crate::color::{Look, srgb_decode, srgb_encode};
+use crate::color::{Look, Srgb8, srgb_decode, srgb_encode};
 use crate::error::{Error, Result};
 use crate::render::film::Film;
 
@@ -203,7 +203,8 @@ fn encode_to<W: Write + Seek>(
     let encoded = |v: f32| srgb_encode(curve.apply(v * exposure));
     match format {
         OutputFormat::Png8 => {
-            let raw = per_channel(film, |v| (encoded(v) * 255.0 + 0.5) as u8);
+            let srgb8 = Srgb8::new();
+            let raw = per_channel(film, |v| srgb8.code(curve.apply(v * exposure)));
             rgb_image::<u8>(w, h, raw).write_to(out, ImageFormat::Png)
         }
         OutputFormat::Png16 => {
@@ -224,8 +225,8 @@ fn encode_to<W: Write + Seek>(
 }
 
 /// `f` of every channel of `film`, pixel after pixel, row-major; on the
-/// rayon workers, a row at a time (one `powf` a channel is most of an
-/// 8-bit image's writing).
+/// rayon workers, a row at a time (the transfer curve a channel is most of
+/// an image's writing: a `powf` for 16 bits, [`Srgb8`]'s table for 8).
 fn per_channel<T: Copy + Default + Send>(film: &Film, f: impl Fn(f32) -> T + Sync) -> Vec<T> {
     let mut raw = vec![T::default(); film.pixels.len() * 3];
     // A row of pixels (at least one: a chunk size is never zero).
