@@ -40,7 +40,7 @@ use adaptive::{AdaptiveWorkspace, render_tile_adaptive};
 use film::Film;
 use scene::RenderScene;
 use stats::RenderStats;
-use tiles::{Tile, rays_per_tile, tiles};
+use tiles::{rays_per_tile, tiles};
 use waves::{Context, NoObserver, Workspace, render_tile};
 
 /// Renders a frame on the current rayon pool. `progress` is called once per
@@ -49,7 +49,11 @@ use waves::{Context, NoObserver, Workspace, render_tile};
 /// Every tile is a job of its own, so a worker that runs out of tiles can
 /// take any tile not yet started: with rayon's default split into a few
 /// long jobs, one worker rendered alone for the last 2 of 9 s of
-/// glass_floor at 1080p. Each worker keeps one workspace for all its tiles.
+/// glass_floor at 1080p. Each worker keeps one workspace, and one tile's
+/// buffer, for all its tiles, and copies each tile into the film as soon
+/// as it is done: every pixel is written once, by its tile, so the order
+/// the tiles finish in changes nothing. (Copied in after the last tile,
+/// the tiles of a 1920x1080 frame had taken 8-37 ms on one thread.)
 pub fn render_frame(
     scene: &RenderScene,
     settings: &RenderSettings,
@@ -58,34 +62,43 @@ pub fn render_frame(
     let ctx = Context { scene, settings };
     let rays = rays_per_tile(settings);
     let workers = rayon::current_num_threads();
-    let workspaces: Vec<Mutex<(Workspace, AdaptiveWorkspace)>> = (0..workers)
-        .map(|_| Mutex::new((Workspace::new(rays), AdaptiveWorkspace::default())))
+    let workspaces: Vec<Mutex<(Workspace, AdaptiveWorkspace, Vec<Vec3>)>> = (0..workers)
+        .map(|_| {
+            Mutex::new((
+                Workspace::new(rays),
+                AdaptiveWorkspace::default(),
+                Vec::new(),
+            ))
+        })
         .collect();
-    let blocks: Vec<(Tile, Vec<Vec3>, RenderStats)> = tiles(settings)
+    let frame = Mutex::new((
+        Film::new(settings.width, settings.height),
+        RenderStats::default(),
+    ));
+    tiles(settings)
         .par_iter()
         .with_max_len(1)
-        .map(|&tile| {
+        .for_each(|&tile| {
             // Only this worker takes this lock: it is never contended.
             let worker = rayon::current_thread_index().unwrap_or(0) % workers;
             let mut guard = workspaces[worker]
                 .lock()
                 .unwrap_or_else(PoisonError::into_inner);
-            let (ws, aws) = &mut *guard;
-            let mut block = vec![Vec3::ZERO; (tile.width * tile.height) as usize];
+            let (ws, aws, block) = &mut *guard;
+            // Cleared by the tile's render before it adds to it.
+            block.resize((tile.width * tile.height) as usize, Vec3::ZERO);
             let mut stats = RenderStats::default();
             match settings.adaptive {
-                None => render_tile(ctx, tile, ws, &mut block, &mut stats, &mut NoObserver),
-                Some(a) => render_tile_adaptive(ctx, a, tile, (ws, aws), &mut block, &mut stats),
+                None => render_tile(ctx, tile, ws, block, &mut stats, &mut NoObserver),
+                Some(a) => render_tile_adaptive(ctx, a, tile, (ws, aws), block, &mut stats),
+            }
+            {
+                let mut frame = frame.lock().unwrap_or_else(PoisonError::into_inner);
+                let (film, total) = &mut *frame;
+                film.blit(tile.x0, tile.y0, tile.width, block);
+                *total += stats;
             }
             progress(1);
-            (tile, block, stats)
-        })
-        .collect();
-    let mut film = Film::new(settings.width, settings.height);
-    let mut stats = RenderStats::default();
-    for (tile, block, s) in blocks {
-        film.blit(tile.x0, tile.y0, tile.width, &block);
-        stats += s;
-    }
-    (film, stats)
+        });
+    frame.into_inner().unwrap_or_else(PoisonError::into_inner)
 }
