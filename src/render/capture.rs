@@ -22,7 +22,7 @@ pub struct CapturedRays {
 impl WaveObserver for CapturedRays {
     fn wave(&mut self, wave: &Wave) {
         for i in 0..wave.len() {
-            let dst = match wave.kind()[i] {
+            let dst = match wave.paths()[i].kind {
                 RayKind::Camera => &mut self.camera,
                 RayKind::Reflection => &mut self.reflection,
                 RayKind::Refraction => &mut self.refraction,

@@ -165,53 +165,29 @@ pub enum RayKind {
     Refraction = 2,
 }
 
-/// What a ray carries back to its pixel: the columns of a [`Wave`] beside
-/// its rays, of the wave's length.
-#[derive(Clone, Debug, Default)]
-struct PathBatch {
+/// What a ray carries back to its pixel, beside its geometry: one record a
+/// ray, since the shading stage reads all of it at every hit and writes all
+/// of it for every ray it spawns. (As six columns, a push wrote six and a
+/// hit read five, each through its own column's pointer: the classic
+/// scene, 320x180, 9 spp, 1 thread, took 638.7 M instructions against
+/// 623.1 M with one record; glass_floor at 4 spp 723.2 M against 709.5 M.)
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Path {
+    /// The path's weight: what the ray's radiance is worth to its pixel.
+    pub weight: Vec3,
     /// Pixel index within the tile.
-    pixel: Vec<u32>,
-    weight_r: Vec<f32>,
-    weight_g: Vec<f32>,
-    weight_b: Vec<f32>,
-    depth: Vec<u8>,
-    kind: Vec<RayKind>,
-}
-
-impl PathBatch {
-    fn grow_to(&mut self, cap: usize) {
-        self.pixel.resize(cap, 0);
-        self.weight_r.resize(cap, 0.0);
-        self.weight_g.resize(cap, 0.0);
-        self.weight_b.resize(cap, 0.0);
-        self.depth.resize(cap, 0);
-        self.kind.resize(cap, RayKind::Camera);
-    }
-    /// Writes path `i`.
-    ///
-    /// # Safety
-    /// `i` is below the columns' length, which `grow_to` sets for all of
-    /// them alike (and to its wave's rays' room).
-    #[inline(always)]
-    unsafe fn put(&mut self, i: usize, pixel: u32, weight: Vec3, depth: u8, kind: RayKind) {
-        debug_assert!(i < self.pixel.len());
-        // SAFETY: the caller's `i` is below every column's length.
-        unsafe {
-            *self.pixel.get_unchecked_mut(i) = pixel;
-            *self.weight_r.get_unchecked_mut(i) = weight.x;
-            *self.weight_g.get_unchecked_mut(i) = weight.y;
-            *self.weight_b.get_unchecked_mut(i) = weight.z;
-            *self.depth.get_unchecked_mut(i) = depth;
-            *self.kind.get_unchecked_mut(i) = kind;
-        }
-    }
+    pub pixel: u32,
+    /// 0 for a camera ray, one more per bounce.
+    pub depth: u8,
+    pub kind: RayKind,
 }
 
 /// A wave: rays and what they carry, index-aligned, of one length.
 #[derive(Clone, Debug, Default)]
 pub struct Wave {
     rays: RayBatch,
-    paths: PathBatch,
+    /// Of the rays' room, as their columns.
+    paths: Vec<Path>,
     /// How many of the rays are of each kind (indexed by `RayKind as
     /// usize`), counted as they are added: one increment a push, where
     /// counting the kind column at every wave, a `match` a ray, had been
@@ -240,7 +216,7 @@ impl Wave {
     }
     fn grow_to(&mut self, cap: usize) {
         self.rays.grow_to(cap);
-        self.paths.grow_to(cap);
+        self.paths.resize(cap, Path::default());
     }
     /// How many of the wave's rays are of `kind`.
     #[inline]
@@ -250,29 +226,20 @@ impl Wave {
     /// Adds a ray and what it carries. Always inlined, as
     /// [`RayBatch::push`].
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    pub fn push(
-        &mut self,
-        o: Vec3A,
-        d: Vec3A,
-        t_max: f32,
-        pixel: u32,
-        weight: Vec3,
-        depth: u8,
-        kind: RayKind,
-    ) {
+    pub fn push(&mut self, o: Vec3A, d: Vec3A, t_max: f32, path: Path) {
         let i = self.rays.len;
         if i == self.rays.room() {
             self.grow_to(grown(i));
         }
+        debug_assert!(i < self.paths.len());
         // SAFETY: `i` is below the rays' room, grown just above where it
-        // was not, and `grow_to` sizes the paths' columns to the same.
+        // was not, and `grow_to` sizes the paths to the same.
         unsafe {
             self.rays.put(i, o, d, t_max);
-            self.paths.put(i, pixel, weight, depth, kind);
+            *self.paths.get_unchecked_mut(i) = path;
         }
         self.rays.len = i + 1;
-        self.counts[kind as usize] += 1;
+        self.counts[path.kind as usize] += 1;
     }
     /// Adds camera rays: one from the camera's origin (the render space's)
     /// in direction `(d[0][i], d[1][i], d[2][i])` for each `pixels[i]`
@@ -285,9 +252,7 @@ impl Wave {
         if first + n > self.rays.room() {
             self.grow_to(grown(first + n));
         }
-        let (r, p) = (&mut self.rays, &mut self.paths);
-        let mut lanes = [0; 8];
-        lanes[..n].copy_from_slice(&pixels[..n]);
+        let r = &mut self.rays;
         for (c, d) in [&mut r.dx, &mut r.dy, &mut r.dz].into_iter().zip(d) {
             put8(c, first, n, d);
         }
@@ -295,12 +260,13 @@ impl Wave {
             put8(c, first, n, &[0.0; 8]);
         }
         put8(&mut r.t_max, first, n, &[f32::INFINITY; 8]);
-        put8(&mut p.pixel, first, n, &lanes);
-        put8(&mut p.weight_r, first, n, &[weight.x; 8]);
-        put8(&mut p.weight_g, first, n, &[weight.y; 8]);
-        put8(&mut p.weight_b, first, n, &[weight.z; 8]);
-        put8(&mut p.depth, first, n, &[0; 8]);
-        put8(&mut p.kind, first, n, &[RayKind::Camera; 8]);
+        let paths = std::array::from_fn(|i| Path {
+            weight,
+            pixel: pixels.get(i).copied().unwrap_or(0),
+            depth: 0,
+            kind: RayKind::Camera,
+        });
+        put8(&mut self.paths, first, n, &paths);
         r.len = first + n;
         self.counts[RayKind::Camera as usize] += n as u64;
     }
@@ -311,26 +277,10 @@ impl Wave {
     pub fn rays(&self) -> &RayBatch {
         &self.rays
     }
-    /// Each ray's pixel index within the tile.
+    /// What each ray carries.
     #[inline]
-    pub fn pixel(&self) -> &[u32] {
-        &self.paths.pixel[..self.len()]
-    }
-    /// Each ray's depth: 0 for a camera ray, one more per bounce.
-    #[inline]
-    pub fn depth(&self) -> &[u8] {
-        &self.paths.depth[..self.len()]
-    }
-    /// Each ray's kind.
-    #[inline]
-    pub fn kind(&self) -> &[RayKind] {
-        &self.paths.kind[..self.len()]
-    }
-    /// The path weights' columns, red, green and blue, one value a ray.
-    #[inline]
-    pub fn weights(&self) -> [&[f32]; 3] {
-        let (p, n) = (&self.paths, self.len());
-        [&p.weight_r[..n], &p.weight_g[..n], &p.weight_b[..n]]
+    pub fn paths(&self) -> &[Path] {
+        &self.paths[..self.len()]
     }
 }
 
@@ -439,7 +389,13 @@ mod tests {
             let n = 200 + 50 * round;
             for k in 0..n {
                 let (o, d, t, p, w, depth, kind) = ray(k);
-                wave.push(o, d, t, p, w, depth, kind);
+                let path = Path {
+                    weight: w,
+                    pixel: p,
+                    depth,
+                    kind,
+                };
+                wave.push(o, d, t, path);
                 shadows.push(d, o, t + 1.0, w * 2.0, p + 1);
             }
             assert_eq!((wave.len(), shadows.rays.len()), (n, n));
@@ -453,11 +409,7 @@ mod tests {
             let lengths = |c: [&[f32]; 3]| c.map(<[f32]>::len);
             assert_eq!(lengths(wave.rays.origins()), [n; 3]);
             assert_eq!(lengths(wave.rays.directions()), [n; 3]);
-            assert_eq!(lengths(wave.weights()), [n; 3]);
-            assert_eq!(
-                (wave.pixel().len(), wave.depth().len(), wave.kind().len()),
-                (n, n, n)
-            );
+            assert_eq!(wave.paths().len(), n);
             assert_eq!(
                 (shadows.contribution().len(), shadows.pixel().len()),
                 (n, n)
@@ -471,11 +423,9 @@ mod tests {
                 assert_eq!(Vec3A::new(ox[k], oy[k], oz[k]), o);
                 assert_eq!(Vec3A::new(dx[k], dy[k], dz[k]), d);
                 assert_eq!(wave.rays.t_max()[k], t);
-                assert_eq!(wave.pixel()[k], p);
-                let [wr, wg, wb] = wave.weights();
-                assert_eq!(Vec3::new(wr[k], wg[k], wb[k]), w);
-                assert_eq!(wave.depth()[k], depth);
-                assert_eq!(wave.kind()[k], kind);
+                let path = wave.paths()[k];
+                assert_eq!((path.pixel, path.weight), (p, w));
+                assert_eq!((path.depth, path.kind), (depth, kind));
                 assert_eq!(shadows.rays.origin(k), d);
                 assert_eq!(shadows.rays.direction(k), o);
                 assert_eq!(shadows.rays.t_max()[k], t + 1.0);
@@ -498,10 +448,9 @@ mod tests {
             assert_eq!(wave.rays.origin(k), Vec3A::ZERO);
             assert_eq!(wave.rays.direction(k), Vec3A::new(lane, 1.0, -lane));
             assert_eq!(wave.rays.t_max()[k], f32::INFINITY);
-            assert_eq!((wave.pixel()[k], wave.depth()[k]), (k as u32, 0));
-            let [wr, wg, wb] = wave.weights();
-            assert_eq!(Vec3::new(wr[k], wg[k], wb[k]), w);
-            assert_eq!(wave.kind()[k], RayKind::Camera);
+            let path = wave.paths()[k];
+            assert_eq!((path.pixel, path.depth, path.weight), (k as u32, 0, w));
+            assert_eq!(path.kind, RayKind::Camera);
         };
         wave.camera8(&d, &[0, 1, 2], w);
         wave.camera8(&d, &[3, 4], w);
@@ -517,15 +466,13 @@ mod tests {
         // Full groups, over stale rays and past the room the wave had.
         let mut wave = Wave::default();
         for k in 0..100 {
-            wave.push(
-                Vec3A::ONE,
-                Vec3A::X,
-                1.0,
-                7,
-                Vec3::ONE,
-                3,
-                RayKind::Reflection,
-            );
+            let path = Path {
+                weight: Vec3::ONE,
+                pixel: 7,
+                depth: 3,
+                kind: RayKind::Reflection,
+            };
+            wave.push(Vec3A::ONE, Vec3A::X, 1.0, path);
             assert_eq!(wave.len(), k + 1);
         }
         wave.clear();

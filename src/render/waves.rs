@@ -17,7 +17,7 @@ use glam::{Vec3, Vec3A};
 
 use super::camera;
 use super::emitters::AreaScratch;
-use super::rays::{RayKind, ShadowBatch, Wave};
+use super::rays::{Path, RayKind, ShadowBatch, Wave};
 use super::scene::RenderScene;
 use super::shade::{SpawnRules, Spawned, shade, visibility};
 use super::stats::RenderStats;
@@ -385,13 +385,16 @@ impl<'a> Stages<'a> {
         // Every column cut to the wave's length, so that no read in the
         // loop needs a bounds check of its own.
         let n = wave.len();
-        let (pixels, depths) = (wave.pixel(), wave.depth());
+        let paths = wave.paths();
         let ([ox, oy, oz], [dx, dy, dz]) = (wave.rays().origins(), wave.rays().directions());
-        let [wr, wg, wb] = wave.weights();
         let hits = &hits[..n];
         for i in 0..n {
-            let pixel = pixels[i];
-            let weight = Vec3::new(wr[i], wg[i], wb[i]);
+            let Path {
+                weight,
+                pixel,
+                depth,
+                ..
+            } = paths[i];
             let hit = &hits[i];
             if hit.instance == NO_HIT {
                 self.out[pixel as usize] += weight * scene.background;
@@ -399,7 +402,6 @@ impl<'a> Stages<'a> {
             }
             let d = Vec3A::new(dx[i], dy[i], dz[i]);
             let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, hit);
-            let depth = depths[i];
             let rules = &self.rules;
             let local = shade(
                 scene,
@@ -422,16 +424,14 @@ impl<'a> Stages<'a> {
                         Spawned::Reflected => RayKind::Reflection,
                         Spawned::Refracted | Spawned::Passed => RayKind::Refraction,
                     };
-                    if let Some(w) = rules.admit(&ray, depth as u32, weight, stats) {
-                        next.push(
-                            ray.origin,
-                            ray.dir,
-                            f32::INFINITY,
+                    if let Some(weight) = rules.admit(&ray, depth as u32, weight, stats) {
+                        let path = Path {
+                            weight,
                             pixel,
-                            w,
-                            depth + 1,
+                            depth: depth + 1,
                             kind,
-                        );
+                        };
+                        next.push(ray.origin, ray.dir, f32::INFINITY, path);
                     }
                 },
             );
