@@ -180,9 +180,12 @@ impl RayTransform {
         if self.translation_only {
             // The general formula with every product by the identity (and
             // by its absolute value, the identity too) replaced by its value.
+            // In the error, `identity_times` would only change the sign of a
+            // zero of `p_err` (then added to a term that is `+0.0` or more)
+            // or quiet a signalling NaN of `|p|` (which the sum with `|t|`
+            // quiets anyway), so the same bits come without it.
             let t = self.affine.translation;
-            let err = (gamma(3) + 1.0) * identity_times(p_err)
-                + gamma(3) * (identity_times(p.abs()) + t.abs());
+            let err = (gamma(3) + 1.0) * p_err + gamma(3) * (p.abs() + t.abs());
             (identity_times(p) + t, err)
         } else {
             transform_point_with_error(&self.affine, p, p_err)
@@ -450,12 +453,19 @@ mod tests {
     fn translations_move_rays_and_points_as_the_full_transform_bit_for_bit() {
         let mut rng = Rng(0x9e37_79b9);
         let mut zeros = 0;
-        for _ in 0..200_000 {
+        for k in 0..200_000 {
             let t = rng.vec();
             let m = Affine3A::from_translation(t.into());
             let rt = RayTransform::new(m);
             assert!(rt.is_translation());
-            let (o, d, e) = (rng.vec(), rng.vec(), rng.vec().abs());
+            let (o, d) = (rng.vec(), rng.vec());
+            // Error bounds, and (the shortcut holds for them too) vectors
+            // of any sign.
+            let e = if k % 2 == 0 {
+                rng.vec().abs()
+            } else {
+                rng.vec()
+            };
             zeros += (d.cmpeq(Vec3A::ZERO).bitmask() != 0) as u32;
             let (o1, d1, dt1) = rt.ray(o, d);
             let (o2, d2, dt2) = transform_ray(&m, o, d);
@@ -470,6 +480,40 @@ mod tests {
         }
         // The signs of zeros are what the shortcut has to get right.
         assert!(zeros > 50_000, "{zeros}");
+        // Points and error bounds of special components, NaNs (quiet,
+        // negative, signalling) and infinities among them: the error the
+        // same bits as with the identity's product in it (the general
+        // formula's own product spreads an infinity to the other
+        // components as NaNs, so for these it is not the reference).
+        let special = [
+            0.0,
+            -0.0,
+            1.5,
+            -2.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(0x7f80_0001),
+        ];
+        let triples = || {
+            (0..special.len().pow(3)).map(move |k| {
+                let n = special.len();
+                vec3a(special[k % n], special[k / n % n], special[k / (n * n)])
+            })
+        };
+        for t in [Vec3A::ZERO, vec3a(-0.0, 3.0, -1e-3)] {
+            let m = Affine3A::from_translation(t.into());
+            let rt = RayTransform::new(m);
+            for p in triples() {
+                for e in triples() {
+                    let (_, e1) = rt.point_with_error(p, e);
+                    let e2 = (gamma(3) + 1.0) * identity_times(e)
+                        + gamma(3) * (identity_times(p.abs()) + t.abs());
+                    assert_eq!(bits(e1), bits(e2), "t {t} p {p} e {e}");
+                }
+            }
+        }
     }
 
     #[test]
