@@ -101,14 +101,16 @@ struct Packet {
 }
 
 impl Packet {
-    /// The packet of the `lanes` of `moved` (an instance's local rays),
-    /// each prepared for box and triangle tests as [`BoxRay`] and
-    /// [`Rays8::set8`] prepare one ray, with a zero `cull`, and every other
-    /// lane zero; oriented. The lanes are prepared eight at a time, the
-    /// others cleared by a bit mask, which is returned too (all ones in
-    /// the `lanes`, zero in the others).
+    /// Makes this the packet of the `lanes` of `moved` (an instance's
+    /// local rays), each prepared for box and triangle tests as [`BoxRay`]
+    /// and [`Rays8::set8`] prepare one ray, with a zero `cull`, and every
+    /// other lane zero; oriented. The lanes are prepared eight at a time,
+    /// the others cleared by a bit mask, which is returned (all ones in the
+    /// `lanes`, zero in the others). Built in place: returned by value, the
+    /// packet was copied out by a call to `memcpy` at every mesh instance a
+    /// packet entered.
     #[inline(always)]
-    fn entering(isa: impl Simd, moved: &Rays8Moved, lanes: u8) -> (Self, [u32; LANES]) {
+    fn enter(&mut self, isa: impl Simd, moved: &Rays8Moved, lanes: u8) -> [u32; LANES] {
         const BIT: [u32; LANES] = [1, 2, 4, 8, 16, 32, 64, 128];
         let keep: [u32; LANES] = std::array::from_fn(|i| {
             if lanes as u32 & BIT[i] != 0 {
@@ -117,14 +119,14 @@ impl Packet {
                 0
             }
         });
-        let mut p = Self::default();
-        p.r.set8(&moved.o, &moved.d, &keep);
-        for (inv, d) in p.inv.iter_mut().zip(&moved.d) {
+        self.r.set8(&moved.o, &moved.d, &keep);
+        for (inv, d) in self.inv.iter_mut().zip(&moved.d) {
             // `BoxRay::new`: a zero component made +0.0, then inverted.
             *inv = masked(d.map(|x| 1.0 / (x + 0.0)), &keep);
         }
-        p.orient(isa, lanes);
-        (p, keep)
+        self.cull = [0.0; LANES];
+        self.orient(isa, lanes);
+        keep
     }
 
     /// Records whether the `active` lanes share a direction octant (as
@@ -881,7 +883,8 @@ impl<const DEFER: bool> ClosestInstances<'_, DEFER> {
         };
         let blas = &scene.meshes[m as usize];
         let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
-        let (mut local, keep) = Packet::entering(isa, &moved, hit);
+        let mut local = Packet::default();
+        let keep = local.enter(isa, &moved, hit);
         let bound = masked(
             std::array::from_fn(|i| local_bound(self.t[i], moved.dt[i])),
             &keep,
@@ -987,7 +990,8 @@ impl<const DEFER: bool> AnyInstance<'_, DEFER> {
         };
         let blas = &scene.meshes[m as usize];
         let moved = inst.to_local.ray8(&world.r.o, &world.r.d);
-        let (mut local, keep) = Packet::entering(isa, &moved, hit);
+        let mut local = Packet::default();
+        let keep = local.enter(isa, &moved, hit);
         let tl = masked(std::array::from_fn(|i| self.t_max[i] - moved.dt[i]), &keep);
         let stack = &mut *self.stack;
         let done = if inst.filtered {
