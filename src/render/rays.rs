@@ -284,12 +284,23 @@ impl Wave {
     }
 }
 
+/// What a shadow ray brings to its pixel if nothing blocks it: one record
+/// a ray, as a wave's [`Path`] (read together where the ray is unoccluded;
+/// as two columns, the classic scene took 621.1 M instructions, against
+/// 619.8 M; glass_floor 702.2 M against 700.3 M).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ShadowPath {
+    pub contribution: Vec3,
+    /// Pixel index within the tile.
+    pub pixel: u32,
+}
+
 /// Shadow rays: an unoccluded one adds its contribution to its pixel.
 #[derive(Clone, Debug, Default)]
 pub struct ShadowBatch {
     rays: RayBatch,
-    contribution: Vec<Vec3>,
-    pixel: Vec<u32>,
+    /// Of the rays' room, as their columns.
+    paths: Vec<ShadowPath>,
 }
 
 impl ShadowBatch {
@@ -304,8 +315,7 @@ impl ShadowBatch {
     }
     fn grow_to(&mut self, cap: usize) {
         self.rays.grow_to(cap);
-        self.contribution.resize(cap, Vec3::ZERO);
-        self.pixel.resize(cap, 0);
+        self.paths.resize(cap, ShadowPath::default());
     }
     /// Adds a shadow ray, what it brings and where. Always inlined, as
     /// [`RayBatch::push`].
@@ -315,13 +325,15 @@ impl ShadowBatch {
         if i == self.rays.room() {
             self.grow_to(grown(i));
         }
-        debug_assert!(i < self.pixel.len() && i < self.contribution.len());
+        debug_assert!(i < self.paths.len());
         // SAFETY: `i` is below the rays' room, grown just above where it
-        // was not, and `grow_to` sizes the other two columns to the same.
+        // was not, and `grow_to` sizes the paths to the same.
         unsafe {
             self.rays.put(i, o, d, t_max);
-            *self.contribution.get_unchecked_mut(i) = contribution;
-            *self.pixel.get_unchecked_mut(i) = pixel;
+            *self.paths.get_unchecked_mut(i) = ShadowPath {
+                contribution,
+                pixel,
+            };
         }
         self.rays.len = i + 1;
     }
@@ -338,15 +350,10 @@ impl ShadowBatch {
     pub fn is_empty(&self) -> bool {
         self.rays.is_empty()
     }
-    /// What each ray brings to its pixel when unoccluded.
+    /// What each ray brings to its pixel when unoccluded, and which.
     #[inline]
-    pub fn contribution(&self) -> &[Vec3] {
-        &self.contribution[..self.rays.len]
-    }
-    /// Each ray's pixel index within the tile.
-    #[inline]
-    pub fn pixel(&self) -> &[u32] {
-        &self.pixel[..self.rays.len]
+    pub fn paths(&self) -> &[ShadowPath] {
+        &self.paths[..self.rays.len]
     }
 }
 
@@ -410,10 +417,7 @@ mod tests {
             assert_eq!(lengths(wave.rays.origins()), [n; 3]);
             assert_eq!(lengths(wave.rays.directions()), [n; 3]);
             assert_eq!(wave.paths().len(), n);
-            assert_eq!(
-                (shadows.contribution().len(), shadows.pixel().len()),
-                (n, n)
-            );
+            assert_eq!(shadows.paths().len(), n);
             for k in 0..n {
                 let (o, d, t, p, w, depth, kind) = ray(k);
                 assert_eq!(wave.rays.origin(k), o);
@@ -429,8 +433,8 @@ mod tests {
                 assert_eq!(shadows.rays.origin(k), d);
                 assert_eq!(shadows.rays.direction(k), o);
                 assert_eq!(shadows.rays.t_max()[k], t + 1.0);
-                assert_eq!(shadows.contribution()[k], w * 2.0);
-                assert_eq!(shadows.pixel()[k], p + 1);
+                let lit = shadows.paths()[k];
+                assert_eq!((lit.contribution, lit.pixel), (w * 2.0, p + 1));
             }
         }
         // The camera wave: its shared columns, of its length.

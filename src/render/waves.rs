@@ -447,7 +447,7 @@ impl<'a> Stages<'a> {
             return;
         }
         let (out, stats) = (&mut *self.out, &mut *self.stats);
-        let (pixel, contribution) = (shadows.pixel(), shadows.contribution());
+        let paths = shadows.paths();
         occluded_batch(
             self.scene,
             rays,
@@ -458,7 +458,8 @@ impl<'a> Stages<'a> {
                 if blocked {
                     stats.shadow_occluded += 1;
                 } else {
-                    out[pixel[j] as usize] += contribution[j];
+                    let lit = paths[j];
+                    out[lit.pixel as usize] += lit.contribution;
                 }
             },
         );
@@ -485,7 +486,8 @@ impl<'a> Stages<'a> {
             if v == Vec3::ZERO {
                 blocked += 1;
             } else {
-                self.out[shadows.pixel()[j] as usize] += shadows.contribution()[j] * v;
+                let lit = shadows.paths()[j];
+                self.out[lit.pixel as usize] += lit.contribution * v;
             }
         }
         blocked
