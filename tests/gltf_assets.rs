@@ -412,7 +412,12 @@ fn panel_albedo(scene: &mut wavetrace::Scene, x: f64, y: f64) -> Option<f32> {
         return None;
     }
     let s = surface(&rs, o, d, &hit);
-    let a = albedo(&rs, &rs.materials[s.material as usize], &s);
+    let a = albedo(
+        wavetrace::geom::simd::Baseline,
+        &rs,
+        &rs.materials[s.material as usize],
+        &s,
+    );
     Some(a.dot(Vec3::new(0.2126, 0.7152, 0.0722)))
 }
 

@@ -528,6 +528,7 @@ fn no_shadow_acne_at_any_scale() {
                     let mut shadowed = true;
                     let mut area = Default::default();
                     shade(
+                        wavetrace::geom::simd::Baseline,
                         &rs,
                         d,
                         &surf,

@@ -36,7 +36,8 @@ pub fn simd_enabled() -> bool {
 }
 
 /// An instruction set the eight-lane kernels are built for: the two lane
-/// masks every kernel's loops end in.
+/// masks every kernel's loops end in, and the one rounding step (a floor)
+/// that the baseline has no instruction for.
 pub trait Simd: Copy {
     /// The lanes where `a[i] <= b[i]` (never where either is NaN), as a
     /// bit mask.
@@ -44,6 +45,10 @@ pub trait Simd: Copy {
 
     /// The lanes of `v` whose sign bit is set, as a bit mask.
     fn sign_mask(self, v: &[i32; 8]) -> u8;
+
+    /// `x.floor() as i64`, for every `x` (NaN 0, saturated past the `i64`
+    /// range).
+    fn floor_i64(self, x: f64) -> i64;
 }
 
 /// The baseline instruction set: SSE2 on x86-64 (four lanes per mask
@@ -101,6 +106,14 @@ impl Simd for Baseline {
             m
         }
     }
+
+    /// [`float::floor_i64`](crate::geom::float::floor_i64)'s truncation
+    /// and correction: the baseline has no rounding instruction, and
+    /// `floor` would be a call to libm.
+    #[inline(always)]
+    fn floor_i64(self, x: f64) -> i64 {
+        crate::geom::float::floor_i64(x)
+    }
 }
 
 /// AVX2 with FMA: eight lanes per mask instruction. A value of this type
@@ -152,6 +165,13 @@ impl Simd for Avx2 {
         unsafe {
             _mm256_movemask_ps(_mm256_castsi256_ps(_mm256_loadu_si256(v.as_ptr().cast()))) as u8
         }
+    }
+
+    /// The definition itself: one rounding instruction (SSE4.1's, which
+    /// every AVX2 CPU has) in a function built for AVX2.
+    #[inline(always)]
+    fn floor_i64(self, x: f64) -> i64 {
+        x.floor() as i64
     }
 }
 
@@ -220,6 +240,70 @@ mod tests {
                 assert_eq!(avx2.le_mask(&a, &b), le, "case {case}: {a:?} <= {b:?}");
                 assert_eq!(avx2.sign_mask(&v), sign, "case {case}: {v:?}");
             }
+        }
+    }
+
+    /// `Avx2::floor_i64` over `xs`, in a function built for AVX2 (where it
+    /// is the rounding instruction, not a call).
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA (`avx2` proves it).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn floors_avx2(avx2: Avx2, xs: &[f64], out: &mut [i64]) {
+        for i in 0..xs.len() {
+            out[i] = avx2.floor_i64(xs[i]);
+        }
+    }
+
+    /// Every instruction set's floor against `floor() as i64`: halves,
+    /// integers and their neighbours, the ends of the `i64` range, NaN,
+    /// infinities, and random bits.
+    #[test]
+    fn floors_are_the_definition_in_every_instruction_set() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            -1.0 - f64::EPSILON,
+            1.0 - f64::EPSILON / 2.0,
+            2f64.powi(52) + 0.5,
+            -(2f64.powi(52)) - 1.5,
+            2f64.powi(63),
+            -(2f64.powi(63)),
+            -(2f64.powi(63)) - 4096.0,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::MIN_POSITIVE / 4.0,
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for k in 0..20_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // Random bits, and values of ordinary size.
+            xs.push(if k % 2 == 0 {
+                f64::from_bits(state)
+            } else {
+                (state >> 11) as f64 / (1u64 << 20) as f64 - 4096.0
+            });
+        }
+        let want: Vec<i64> = xs.iter().map(|x| x.floor() as i64).collect();
+        let base: Vec<i64> = xs.iter().map(|&x| Baseline.floor_i64(x)).collect();
+        assert_eq!(base, want);
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx2) = Avx2::detect() {
+            let mut got = vec![0; xs.len()];
+            // SAFETY: the token proves the CPU has AVX2 and FMA.
+            unsafe { floors_avx2(avx2, &xs, &mut got) };
+            assert_eq!(got, want);
         }
     }
 }

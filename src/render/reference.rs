@@ -13,6 +13,7 @@ use super::shade::{Secondary, ShadowQuery, SpawnRules, Spawned, shade, visibilit
 use super::stats::RenderStats;
 use super::surface::surface;
 use super::trace::intersect;
+use crate::geom::simd::Baseline;
 use crate::settings::RenderSettings;
 
 /// One worker's recursion: the frame, the culling rule, its statistics and
@@ -38,6 +39,7 @@ impl Recursion<'_> {
         // In `shade`'s order: reflected, refracted, passed.
         let mut spawned: [Option<(Spawned, Secondary)>; 3] = [None; 3];
         let mut l = shade(
+            Baseline,
             scene,
             d,
             &s,

@@ -22,6 +22,7 @@ use super::surface::{Surface, albedo, alpha, surface};
 use super::trace::{intersect, occluded};
 use crate::geom::offset::offset_ray_origin;
 use crate::geom::optics::{fresnel_dielectric, reflect, refract};
+use crate::geom::simd::Simd;
 use crate::material::AlphaMode;
 use crate::settings::RenderSettings;
 
@@ -109,9 +110,13 @@ pub(super) const SHADOW_END: f32 = 1.0 - 1e-4;
 /// rules), in the order reflected, refracted, passed. Handing the rays on
 /// as they are made, rather than as a returned set of options, keeps the
 /// wave loop from writing and reading back three rays per hit. Always
-/// inlined, as [`surface`] is, for the shading stage's AVX2 build.
+/// inlined, as [`surface`] is, for the shading stage's AVX2 build; `isa`
+/// is the build's instruction set (a checker's floor is one instruction in
+/// the AVX2 build).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub fn shade(
+    isa: impl Simd,
     scene: &RenderScene,
     d: Vec3A,
     s: &Surface,
@@ -143,7 +148,7 @@ pub fn shade(
     let lit = m.is_lit() && (scene.shadows || area_lit);
     let needs_albedo = lit || (m.ambient > 0.0 && scene.ambient_light != Vec3::ZERO);
     let base = if needs_albedo {
-        lanes(albedo(scene, m, s))
+        lanes(albedo(isa, scene, m, s))
     } else {
         Vec3A::ZERO
     };

@@ -6,7 +6,8 @@ use glam::{Vec2, Vec3, Vec3A, Vec4};
 
 use super::scene::{Blas, InstanceShape, RenderScene};
 use super::trace::Hit;
-use crate::geom::float::{finite_by_difference, floor_i64, gamma};
+use crate::geom::float::{finite_by_difference, gamma};
+use crate::geom::simd::Simd;
 use crate::material::{Albedo, Material};
 
 /// A surface point in render space.
@@ -179,8 +180,8 @@ pub fn alpha(m: &Material, uv: &[Vec2; 2], vertex_alpha: f32) -> f32 {
 /// 680.8 M instructions in all against 657.4 M inlined; glass_floor at
 /// 4 spp: 752.4 M against 733.7 M).
 #[inline(always)]
-pub fn albedo(scene: &RenderScene, m: &Material, s: &Surface) -> Vec3 {
-    let mut a = base_albedo(scene, m, s.p) * s.color;
+pub fn albedo(isa: impl Simd, scene: &RenderScene, m: &Material, s: &Surface) -> Vec3 {
+    let mut a = base_albedo(isa, scene, m, s.p) * s.color;
     if let Some(t) = &m.albedo_texture {
         a *= t.sample(&s.uv);
     }
@@ -188,14 +189,16 @@ pub fn albedo(scene: &RenderScene, m: &Material, s: &Surface) -> Vec3 {
 }
 
 #[inline(always)]
-fn base_albedo(scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
+fn base_albedo(isa: impl Simd, scene: &RenderScene, m: &Material, p: Vec3A) -> Vec3 {
     match m.albedo {
         Albedo::Solid(c) => c,
         Albedo::Checker { size, a, b } => {
             // World coordinates in f64: the checker is anchored to the world.
             let x = scene.origin.x + p.x as f64;
             let z = scene.origin.z + p.z as f64;
-            let cell = floor_i64(x / size).wrapping_add(floor_i64(z / size));
+            let cell = isa
+                .floor_i64(x / size)
+                .wrapping_add(isa.floor_i64(z / size));
             if cell.rem_euclid(2) == 0 { a } else { b }
         }
     }

@@ -25,6 +25,9 @@ use super::surface::surface;
 use super::tiles::Tile;
 use super::trace::packet::{LANES, PacketStacks, intersect_batch, occluded_batch};
 use super::trace::{Hit, NO_HIT};
+#[cfg(target_arch = "x86_64")]
+use crate::geom::simd::Avx2;
+use crate::geom::simd::{Baseline, Simd};
 use crate::settings::RenderSettings;
 
 /// One worker's buffers, reused tile after tile.
@@ -353,7 +356,7 @@ impl<'a> Stages<'a> {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
             return unsafe { self.shade_avx2(ws) };
         }
-        self.shade_in(ws)
+        self.shade_in(Baseline, ws)
     }
 
     /// [`Stages::shade`] built for AVX2 and FMA.
@@ -363,12 +366,13 @@ impl<'a> Stages<'a> {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn shade_avx2(&mut self, ws: &mut Workspace) {
-        self.shade_in(ws)
+        // SAFETY: this function's callers guarantee AVX2 and FMA.
+        self.shade_in(unsafe { Avx2::new_unchecked() }, ws)
     }
 
     /// [`Stages::shade`]'s body, for either build.
     #[inline(always)]
-    fn shade_in(&mut self, ws: &mut Workspace) {
+    fn shade_in(&mut self, isa: impl Simd, ws: &mut Workspace) {
         let Workspace {
             current: wave,
             next,
@@ -404,6 +408,7 @@ impl<'a> Stages<'a> {
             let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, hit);
             let rules = &self.rules;
             let local = shade(
+                isa,
                 scene,
                 d,
                 &s,
