@@ -273,12 +273,43 @@ fn identity_times(v: Vec3A) -> Vec3A {
 /// points into, and rounded away from the surface.
 #[inline(always)]
 pub fn offset_ray_origin(p: Vec3A, p_err: Vec3A, n: Vec3A, w: Vec3A) -> Vec3A {
-    let dist = n.abs().dot(p_err);
-    let mut offset = dist * n;
-    if w.dot(n) < 0.0 {
-        offset = -offset;
+    RayOrigins::new(p, p_err, n).toward(w)
+}
+
+/// [`offset_ray_origin`] for the several rays that leave one hit point:
+/// the offset along the normal, which depends only on the surface, worked
+/// out once, and each ray's side and rounding. The same operations, so
+/// the same bits.
+#[derive(Clone, Copy, Debug)]
+pub struct RayOrigins {
+    p: Vec3A,
+    n: Vec3A,
+    /// The offset to the side `n` points to.
+    offset: Vec3A,
+}
+
+impl RayOrigins {
+    /// The origins for rays leaving hit point `p` (error `p_err`,
+    /// geometric normal `n`).
+    #[inline(always)]
+    pub fn new(p: Vec3A, p_err: Vec3A, n: Vec3A) -> Self {
+        let dist = n.abs().dot(p_err);
+        Self {
+            p,
+            n,
+            offset: dist * n,
+        }
     }
-    round_away(p + offset, offset)
+
+    /// The origin for the ray leaving in direction `w`.
+    #[inline(always)]
+    pub fn toward(&self, w: Vec3A) -> Vec3A {
+        let mut offset = self.offset;
+        if w.dot(self.n) < 0.0 {
+            offset = -offset;
+        }
+        round_away(self.p + offset, offset)
+    }
 }
 
 /// Each component of `x` one float further toward the side its `offset`

@@ -20,7 +20,7 @@ use super::scene::{RenderLight, RenderScene};
 use super::stats::RenderStats;
 use super::surface::{Surface, albedo, alpha, surface};
 use super::trace::{intersect, occluded};
-use crate::geom::offset::offset_ray_origin;
+use crate::geom::offset::{RayOrigins, offset_ray_origin};
 use crate::geom::optics::{fresnel_dielectric, reflect, refract};
 use crate::geom::simd::Simd;
 use crate::material::AlphaMode;
@@ -160,6 +160,8 @@ pub fn shade(
     }
 
     let diffuse = m.diffuse * FRAC_1_PI * base;
+    // Where the shadow and secondary rays leave from.
+    let origins = RayOrigins::new(s.p, s.p_err, s.ng);
     if lit && scene.shadows {
         for light in &scene.lights {
             let (wi, t_max, dir, e) = match *light {
@@ -213,7 +215,7 @@ pub fn shade(
                 continue;
             }
             shadow(ShadowQuery {
-                origin: offset_ray_origin(s.p, s.p_err, s.ng, wi),
+                origin: origins.toward(wi),
                 dir,
                 t_max,
                 contribution: contribution.into(),
@@ -269,7 +271,7 @@ pub fn shade(
     if kr != Vec3A::ZERO {
         let r = reflect(d, ns);
         let ray = Secondary {
-            origin: offset_ray_origin(s.p, s.p_err, s.ng, r),
+            origin: origins.toward(r),
             dir: r,
             weight: kr.into(),
         };
@@ -277,7 +279,7 @@ pub fn shade(
     }
     if let Some(t) = refracted_dir.filter(|_| kt != Vec3A::ZERO) {
         let ray = Secondary {
-            origin: offset_ray_origin(s.p, s.p_err, s.ng, t),
+            origin: origins.toward(t),
             dir: t,
             weight: kt.into(),
         };
@@ -285,7 +287,7 @@ pub fn shade(
     }
     if coverage < 1.0 {
         let ray = Secondary {
-            origin: offset_ray_origin(s.p, s.p_err, s.ng, d),
+            origin: origins.toward(d),
             dir: d,
             weight: Vec3::splat(1.0 - coverage),
         };
