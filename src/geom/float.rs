@@ -38,7 +38,8 @@ pub fn finite_by_difference<T: Copy + PartialEq + Default + std::ops::Sub<Output
 /// `x.floor() as i64`, without a call: the x86-64 baseline has no
 /// rounding instruction, so `floor` is a libm call there. Truncation and one
 /// correction give the same integer for every `x`, NaN (0) and values past
-/// the `i64` range (saturated) included.
+/// the `i64` range (saturated) included (tested as the baseline's
+/// [`Simd::floor_i64`](crate::geom::simd::Simd::floor_i64)).
 #[inline(always)]
 pub fn floor_i64(x: f64) -> i64 {
     let i = x as i64;
@@ -52,42 +53,6 @@ pub fn floor_i64(x: f64) -> i64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn floor_i64_is_floor_then_cast() {
-        let mut values = vec![
-            0.0,
-            -0.0,
-            0.5,
-            -0.5,
-            1.0,
-            -1.0,
-            -1.0 - f64::EPSILON,
-            2f64.powi(52) + 0.5,
-            -(2f64.powi(52)) - 1.0,
-            2f64.powi(63),
-            -(2f64.powi(63)),
-            -(2f64.powi(63)) - 4096.0,
-            1e300,
-            -1e300,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NAN,
-            f64::MIN_POSITIVE,
-            -f64::MIN_POSITIVE,
-        ];
-        let mut x = 0x2545_f491_4f6c_dd1du64;
-        for _ in 0..10_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            values.push(f64::from_bits(x));
-            values.push((x >> 11) as f64 / (1u64 << 20) as f64 - 4e6);
-        }
-        for v in values {
-            assert_eq!(floor_i64(v), v.floor() as i64, "{v:e}");
-        }
-    }
 
     #[test]
     fn gamma_matches_definition() {

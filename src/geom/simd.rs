@@ -256,9 +256,10 @@ mod tests {
         }
     }
 
-    /// Every instruction set's floor against `floor() as i64`: halves,
-    /// integers and their neighbours, the ends of the `i64` range, NaN,
-    /// infinities, and random bits.
+    /// Every instruction set's floor against `floor() as i64` (the
+    /// baseline's is `float::floor_i64`): halves, integers and their
+    /// neighbours, the ends of the `i64` range, NaN, infinities,
+    /// subnormals, and random bits.
     #[test]
     fn floors_are_the_definition_in_every_instruction_set() {
         let mut xs = vec![
@@ -281,6 +282,8 @@ mod tests {
             f64::NEG_INFINITY,
             f64::NAN,
             -f64::NAN,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
             f64::MIN_POSITIVE / 4.0,
         ];
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
