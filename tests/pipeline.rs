@@ -115,6 +115,50 @@ fn waves_match_recursive_reference_on_every_scene() {
     }
 }
 
+/// The wave loop's plain build of shading (without the paths for blended
+/// surfaces, textured emitters and area lights) gives the full build's
+/// bits and statistics on every shipped scene that qualifies; the Cornell
+/// box, lit by its emissive panel, and a blended material do not qualify.
+#[test]
+fn plain_shading_gives_the_full_builds_bits_where_it_applies() {
+    use wavetrace::material::{AlphaMode, Material};
+    use wavetrace::render::scene::{AreaLights, plain_shading};
+    let mut plain = Vec::new();
+    for file in common::scenes_dir_files() {
+        let mut scene = wavetrace::load_scene(&file).unwrap();
+        scene.settings.width = 64;
+        scene.settings.height = 48;
+        scene.settings.samples_per_pixel = 4;
+        let mut rs = common::extract(&mut scene);
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        if !rs.plain_shading {
+            assert_eq!(
+                name, "cornell.ron",
+                "only the Cornell box needs the full build"
+            );
+            assert!(!rs.area_lights.lights.is_empty());
+            continue;
+        }
+        let (a, stats_a) = render_frame(&rs, &scene.settings, &|_| {});
+        rs.plain_shading = false;
+        let (b, stats_b) = render_frame(&rs, &scene.settings, &|_| {});
+        assert_eq!(common::film_bits(&a), common::film_bits(&b), "{name}");
+        assert_eq!(stats_a, stats_b, "{name}");
+        plain.push(name);
+    }
+    for name in ["whitted.ron", "glass_floor.ron", "spotlight.ron"] {
+        assert!(plain.iter().any(|p| p == name), "{name}: {plain:?}");
+    }
+    let opaque = Material::default();
+    let blended = Material {
+        alpha_mode: AlphaMode::Blend,
+        ..Material::default()
+    };
+    let none = AreaLights::default();
+    assert!(plain_shading(std::slice::from_ref(&opaque), &none));
+    assert!(!plain_shading(&[opaque, blended], &none));
+}
+
 #[test]
 fn one_and_two_threads_give_identical_bits() {
     let render_with = |threads: usize| {

@@ -527,7 +527,7 @@ fn no_shadow_acne_at_any_scale() {
                     lit += 1;
                     let mut shadowed = true;
                     let mut area = Default::default();
-                    shade(
+                    shade::<false>(
                         wavetrace::geom::simd::Baseline,
                         &rs,
                         d,

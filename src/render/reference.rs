@@ -38,7 +38,9 @@ impl Recursion<'_> {
         let mut queries: Vec<ShadowQuery> = Vec::new();
         // In `shade`'s order: reflected, refracted, passed.
         let mut spawned: [Option<(Spawned, Secondary)>; 3] = [None; 3];
-        let mut l = shade(
+        // Every path built in: the reference for the wave loop's plain
+        // build too.
+        let mut l = shade::<false>(
             Baseline,
             scene,
             d,

@@ -12,7 +12,7 @@ use obvhs::aabb::Aabb;
 
 use crate::geom::offset::{NormalTransform, RayTransform};
 pub use crate::light::RenderLight;
-use crate::material::Material;
+use crate::material::{AlphaMode, Material};
 /// The BVH layout the kernels walk, built by the systems from obvhs' CWBVH.
 pub use crate::render::trace::node::Bvh8;
 
@@ -103,11 +103,26 @@ pub struct RenderScene {
     /// Shadow rays pass through transmissive surfaces, attenuated by kt
     /// (CONVENTIONS.md, the opt-in tinted shadows), instead of stopping.
     pub transmissive_shadows: bool,
+    /// Whether the frame shades nothing but opaque surfaces under point-like
+    /// lights: no blended material, no textured emitter, no area light
+    /// ([`plain_shading`]). The wave loop then runs a build of shading
+    /// without those paths.
+    pub plain_shading: bool,
     /// Whether the meshes are too large for the caches
     /// ([`LANE_WALKS_TOGETHER_BYTES`]): then rays that leave a packet walk
     /// the BLASes' lower levels all together, so that their cache misses
     /// overlap (`trace::packet`).
     pub lane_walks_together: bool,
+}
+
+/// Whether a frame of these materials and area lights needs none of
+/// shading's paths for blended surfaces, textured emitters and area
+/// lights: [`RenderScene::plain_shading`].
+pub fn plain_shading(materials: &[Material], area_lights: &AreaLights) -> bool {
+    area_lights.lights.is_empty()
+        && materials.iter().all(|m| {
+            m.alpha_mode != AlphaMode::Blend && (m.emission_texture.is_none() || !m.emits())
+        })
 }
 
 /// BLAS bytes (nodes and triangles, over all meshes) from which

@@ -113,9 +113,16 @@ pub(super) const SHADOW_END: f32 = 1.0 - 1e-4;
 /// inlined, as [`surface`] is, for the shading stage's AVX2 build; `isa`
 /// is the build's instruction set (a checker's floor is one instruction in
 /// the AVX2 build).
+///
+/// With `PLAIN`, the paths for blended surfaces, textured emitters and
+/// area lights are left out of the build, for frames that have none
+/// ([`RenderScene::plain_shading`]): on those, the same answers. (Built
+/// with them, the wave loop's shading stage took 4.5% more of the classic
+/// scene's instructions, 3.6% more of glass_floor's, where the larger code
+/// kept fewer values in registers.)
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn shade(
+pub fn shade<const PLAIN: bool>(
     isa: impl Simd,
     scene: &RenderScene,
     d: Vec3A,
@@ -125,6 +132,7 @@ pub fn shade(
     mut shadow: impl FnMut(ShadowQuery),
     mut spawn: impl FnMut(&mut RenderStats, Spawned, Secondary),
 ) -> Vec3 {
+    debug_assert!(!PLAIN || scene.plain_shading);
     let m = &scene.materials[s.material as usize];
     let front = d.dot(s.ng) < 0.0;
     // Normals facing the side the ray arrived from (two-sided shading).
@@ -132,7 +140,7 @@ pub fn shade(
 
     // A blended surface covers `coverage` of the ray; the rest passes.
     let coverage = match m.alpha_mode {
-        AlphaMode::Blend => alpha(m, &s.uv, s.alpha).clamp(0.0, 1.0),
+        AlphaMode::Blend if !PLAIN => alpha(m, &s.uv, s.alpha).clamp(0.0, 1.0),
         _ => 1.0,
     };
     // Colours are worked in `Vec3A`, four lanes, one vector operation
@@ -141,10 +149,10 @@ pub fn shade(
     // Emitters emit from their front side only (CONVENTIONS.md).
     let mut local = match &m.emission_texture {
         _ if !front => Vec3A::ZERO,
-        Some(t) if m.emits() => lanes(m.emission * t.sample(&s.uv)),
+        Some(t) if !PLAIN && m.emits() => lanes(m.emission * t.sample(&s.uv)),
         _ => lanes(m.emission),
     };
-    let area_lit = !scene.area_lights.lights.is_empty();
+    let area_lit = !PLAIN && !scene.area_lights.lights.is_empty();
     let lit = m.is_lit() && (scene.shadows || area_lit);
     let needs_albedo = lit || (m.ambient > 0.0 && scene.ambient_light != Vec3::ZERO);
     let base = if needs_albedo {

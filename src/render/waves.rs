@@ -349,14 +349,27 @@ impl<'a> Stages<'a> {
     /// [`surface`] and [`shade`] inlined into it: the same operations,
     /// none fused (the compiler never contracts `a * b + c`), so the same
     /// bits, in fewer instructions (classic scene, 320x180, 9 spp:
-    /// 724.4 M against 686.0 M in all).
+    /// 724.4 M against 686.0 M in all). Each build comes in two, with and
+    /// without the paths a plain frame does not take ([`shade`]'s `PLAIN`,
+    /// chosen by [`RenderScene::plain_shading`](super::scene::RenderScene::plain_shading)).
     fn shade(&mut self, ws: &mut Workspace) {
+        let plain = self.scene.plain_shading;
         #[cfg(target_arch = "x86_64")]
         if crate::geom::simd::simd_enabled() {
             // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.shade_avx2(ws) };
+            return unsafe {
+                if plain {
+                    self.shade_avx2::<true>(ws)
+                } else {
+                    self.shade_avx2::<false>(ws)
+                }
+            };
         }
-        self.shade_in(Baseline, ws)
+        if plain {
+            self.shade_in::<true>(Baseline, ws)
+        } else {
+            self.shade_in::<false>(Baseline, ws)
+        }
     }
 
     /// [`Stages::shade`] built for AVX2 and FMA.
@@ -365,14 +378,14 @@ impl<'a> Stages<'a> {
     /// The CPU must support AVX2 and FMA.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn shade_avx2(&mut self, ws: &mut Workspace) {
+    unsafe fn shade_avx2<const PLAIN: bool>(&mut self, ws: &mut Workspace) {
         // SAFETY: this function's callers guarantee AVX2 and FMA.
-        self.shade_in(unsafe { Avx2::new_unchecked() }, ws)
+        self.shade_in::<PLAIN>(unsafe { Avx2::new_unchecked() }, ws)
     }
 
     /// [`Stages::shade`]'s body, for either build.
     #[inline(always)]
-    fn shade_in(&mut self, isa: impl Simd, ws: &mut Workspace) {
+    fn shade_in<const PLAIN: bool>(&mut self, isa: impl Simd, ws: &mut Workspace) {
         let Workspace {
             current: wave,
             next,
@@ -407,7 +420,7 @@ impl<'a> Stages<'a> {
             let d = Vec3A::new(dx[i], dy[i], dz[i]);
             let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, hit);
             let rules = &self.rules;
-            let local = shade(
+            let local = shade::<PLAIN>(
                 isa,
                 scene,
                 d,

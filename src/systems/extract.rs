@@ -14,7 +14,7 @@ use crate::light::Light;
 use crate::material::Material;
 use crate::render::scene::{
     AreaLights, Blas, CameraRays, Emitter, EmitterShape, Instance, InstanceShape,
-    LANE_WALKS_TOGETHER_BYTES, RenderScene,
+    LANE_WALKS_TOGETHER_BYTES, RenderScene, plain_shading,
 };
 use crate::scene::Scene;
 use crate::scene::components::{Camera, GlobalTransform, MaterialRef, MaterialSlots, Shape};
@@ -145,6 +145,7 @@ pub fn extract(scene: &Scene, accel: AccelFrame, plan: &FramePlan, origin: DVec3
 
     let blas_bytes: usize = meshes.iter().map(|m| m.walked_bytes()).sum();
     RenderScene {
+        plain_shading: plain_shading(&materials, &area_lights),
         lane_walks_together: blas_bytes >= LANE_WALKS_TOGETHER_BYTES,
         origin,
         camera: camera_rays(&camera(world), s.width, s.height),
