@@ -1,5 +1,9 @@
 //! Structure-of-arrays ray batches: what a wave is made of.
 //!
+//! A ray's geometry is kept in columns, which the packets load eight rays
+//! at a time; what it carries back to its pixel is one record a ray
+//! ([`Path`], [`ShadowPath`]), which only the shading stage reads, whole.
+//!
 //! A batch is a set of columns with one length. Its columns are storage
 //! that only grows, all of one batch to the same size, so that a `push`
 //! checks the room once for the whole batch and then writes each column
@@ -11,7 +15,7 @@
 //! With a `Vec` push per column (thirteen capacity checks and length
 //! updates a secondary ray), a render of the classic scene (320x180, 9
 //! spp, 1 thread) took 1.372 G instructions under callgrind; with one
-//! room check it takes 1.319 G (3.8% fewer; glass_floor at 4 spp: 2.3%
+//! room check it took 1.319 G (3.8% fewer; glass_floor at 4 spp: 2.3%
 //! fewer), 0.2% of it the reads' checks against the batch's length. With
 //! bounds-checked writes instead of `put` it took 1.378 G, more than the
 //! pushes.
