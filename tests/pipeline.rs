@@ -159,6 +159,178 @@ fn plain_shading_gives_the_full_builds_bits_where_it_applies() {
     assert!(!plain_shading(&[opaque, blended], &none));
 }
 
+/// Hits shaded eight at a time (`render::shade8`) get, lane by lane, what
+/// `surface` and `shade` give each one, bit for bit: the same local terms,
+/// shadow queries (in light order), skipped-light counts and secondary rays.
+/// On every shipped scene whose frames shade in lanes, for rays from random
+/// points toward each instance that lanes shade, and for the reflected and
+/// refracted rays those spawn, to depth 8 (inside glass, grazing, under
+/// total internal reflection); partial groups included.
+#[test]
+fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
+    use glam::Vec3A;
+    use wavetrace::geom::simd::Baseline;
+    use wavetrace::render::emitters::AreaScratch;
+    use wavetrace::render::scene::InstanceShape;
+    use wavetrace::render::shade::{Secondary, ShadowQuery, Spawned, shade};
+    use wavetrace::render::shade8::{LANES, Shaded8, frame_shades_in_lanes, lane_material, shade8};
+    use wavetrace::render::stats::RenderStats;
+    use wavetrace::render::surface::surface;
+    use wavetrace::render::trace::{Hit, intersect};
+
+    /// Everything a hit's shading hands on, as bits.
+    #[derive(Debug, Default, PartialEq)]
+    struct Handed {
+        local: [u32; 3],
+        queries: Vec<[u32; 10]>,
+        spawns: Vec<(Spawned, [u32; 9])>,
+        stats: RenderStats,
+    }
+    let b3 = |v: [f32; 3]| v.map(f32::to_bits);
+    let query = |q: ShadowQuery| {
+        let mut bits = [0u32; 10];
+        bits[..3].copy_from_slice(&b3(q.origin.to_array()));
+        bits[3..6].copy_from_slice(&b3(q.dir.to_array()));
+        bits[6] = q.t_max.to_bits();
+        bits[7..].copy_from_slice(&b3(q.contribution.to_array()));
+        assert!(!q.area);
+        bits
+    };
+    let secondary = |r: &Secondary| {
+        let mut bits = [0u32; 9];
+        bits[..3].copy_from_slice(&b3(r.origin.to_array()));
+        bits[3..6].copy_from_slice(&b3(r.dir.to_array()));
+        bits[6..].copy_from_slice(&b3(r.weight.to_array()));
+        bits
+    };
+
+    let mut rng = common::Rng::new(0x5eed);
+    let (mut checked, mut scenes) = (0usize, Vec::new());
+    let (mut back_faces, mut tir, mut behind, mut sent) = (0, 0, 0, 0);
+    for file in common::scenes_dir_files() {
+        let mut scene = wavetrace::load_scene(&file).unwrap();
+        let rs = common::extract(&mut scene);
+        if !frame_shades_in_lanes(&rs) {
+            continue;
+        }
+        let mut scratch = AreaScratch::default();
+        // The one-hit shading of a hit of ray (o, d), and its secondary rays.
+        let mut one_hit = |o: Vec3A, d: Vec3A, hit: &Hit, spawned: &mut Vec<(Vec3A, Vec3A)>| {
+            let s = surface(&rs, o, d, hit);
+            let mut h = Handed::default();
+            let mut queries = Vec::new();
+            let mut spawns = Vec::new();
+            let local = shade::<true>(
+                Baseline,
+                &rs,
+                d,
+                &s,
+                &mut h.stats,
+                &mut scratch,
+                |q| queries.push(q),
+                |_, k, r| spawns.push((k, r)),
+            );
+            spawned.extend(spawns.iter().map(|(_, r)| (r.origin, r.dir)));
+            h.local = b3(local.to_array());
+            h.queries = queries.into_iter().map(query).collect();
+            h.spawns = spawns.iter().map(|(k, r)| (*k, secondary(r))).collect();
+            h
+        };
+        // Rays toward every instance that lanes shade, then what they spawn.
+        let mut rays = Vec::new();
+        for (ii, inst) in rs.instances.iter().enumerate() {
+            if lane_material(&rs, ii as u32).is_none() {
+                continue;
+            }
+            let size = match inst.shape {
+                InstanceShape::Sphere { radius } => radius as f64,
+                _ => 2.0,
+            };
+            let centre = inst.to_world.affine.translation.as_dvec3();
+            for _ in 0..300 {
+                let from = centre + rng.unit() * size * rng.range(1.5, 6.0);
+                let to = centre + rng.in_ball() * size * 1.2;
+                rays.push((common::v(from), common::v((to - from).normalize())));
+                // From inside a sphere: back faces at every angle.
+                if matches!(inst.shape, InstanceShape::Sphere { .. }) {
+                    let from = centre + rng.in_ball() * size * 0.95;
+                    rays.push((common::v(from), common::v(rng.unit())));
+                }
+            }
+        }
+        // Hits that lanes shade, per instance, with the one-hit answers.
+        let mut by_instance: Vec<Vec<(Vec3A, Vec3A, Hit, Handed)>> =
+            (0..rs.instances.len()).map(|_| Vec::new()).collect();
+        for _depth in 0..8 {
+            let mut next = Vec::new();
+            for &(o, d) in &rays {
+                let hit = intersect(&rs, o, d, f32::INFINITY);
+                if !hit.is_hit() {
+                    continue;
+                }
+                let handed = one_hit(o, d, &hit, &mut next);
+                if lane_material(&rs, hit.instance).is_some() {
+                    by_instance[hit.instance as usize].push((o, d, hit, handed));
+                }
+            }
+            rays = next;
+        }
+        let mut lanes = Shaded8::default();
+        for (ii, hits) in by_instance.iter().enumerate() {
+            let inst = &rs.instances[ii];
+            for group in hits.chunks(LANES) {
+                let m = lane_material(&rs, ii as u32).unwrap();
+                let (mut o, mut d) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
+                let (mut t, mut shift) = ([0.0; LANES], [0.0; LANES]);
+                for (j, (oj, dj, hit, _)) in group.iter().enumerate() {
+                    for a in 0..3 {
+                        (o[a][j], d[a][j]) = (oj[a], dj[a]);
+                    }
+                    (t[j], shift[j]) = (hit.t, hit.u);
+                }
+                shade8(Baseline, &rs, inst, m, &o, &d, &t, &shift, &mut lanes);
+                for (j, (oj, dj, hit, want)) in group.iter().enumerate() {
+                    let mut got = Handed::default();
+                    let mut queries = Vec::new();
+                    let mut spawns = Vec::new();
+                    let local = lanes.hand_on(
+                        j,
+                        &mut got.stats,
+                        |q| queries.push(q),
+                        |_, k, r| spawns.push((k, r)),
+                    );
+                    got.local = b3(local.to_array());
+                    got.queries = queries.into_iter().map(query).collect();
+                    got.spawns = spawns.iter().map(|(k, r)| (*k, secondary(r))).collect();
+                    assert_eq!(
+                        got,
+                        *want,
+                        "{}: lane {j}, {oj} + t {dj}: {hit:?}",
+                        file.display()
+                    );
+                    let s = surface(&rs, Vec3A::ZERO, *dj, hit);
+                    back_faces += (dj.dot(s.ng) > 0.0) as usize;
+                    tir += want.stats.total_internal_reflections;
+                    behind += want.stats.shadow_skipped_behind;
+                    sent += want.queries.len();
+                    checked += 1;
+                }
+            }
+        }
+        scenes.push(file.file_name().unwrap().to_string_lossy().into_owned());
+    }
+    for name in ["whitted.ron", "glass_floor.ron", "spotlight.ron"] {
+        assert!(scenes.iter().any(|s| s == name), "{name}: {scenes:?}");
+    }
+    // What the rays reached: enough of every path to mean something.
+    assert!(checked > 10_000, "{checked} lanes");
+    assert!(
+        back_faces > 500 && tir > 100,
+        "{back_faces} back faces, {tir} TIR"
+    );
+    assert!(behind > 500 && sent > 5_000, "{behind} behind, {sent} sent");
+}
+
 #[test]
 fn one_and_two_threads_give_identical_bits() {
     let render_with = |threads: usize| {

@@ -240,6 +240,12 @@ impl NormalTransform {
         }
     }
 
+    /// Whether the matrix is exactly the identity.
+    #[inline]
+    pub fn is_identity(&self) -> bool {
+        self.identity
+    }
+
     /// `matrix * n`, bit for bit where `n` is finite. Where it is not, the
     /// result is not finite either (the identity's shortcut keeps `n`'s
     /// infinite or NaN component where the product would also turn its
@@ -325,6 +331,30 @@ fn round_away(x: Vec3A, offset: Vec3A) -> Vec3A {
     {
         round_away_scalar(x, offset)
     }
+}
+
+/// [`round_away`] for one component: `x` one float further toward the side
+/// `offset` points to. The SSE2 form's integer arithmetic on the float's
+/// bits, written for one lane, so that a loop over eight lanes runs as
+/// vector code (the shading of eight hits at once, `render::shade8`): the
+/// same bits as [`round_away_scalar`] for every input (`tests`).
+#[inline(always)]
+pub fn round_away_lane(x: f32, offset: f32) -> f32 {
+    let (up, down) = (offset > 0.0, offset < 0.0);
+    // +1 up, -1 down, 0 for no step; negated in the bits of a negative
+    // float, whose magnitude a step up makes smaller.
+    let step = up as i32 - down as i32;
+    let bits = x.to_bits() as i32;
+    let neg = bits >> 31;
+    let stepped = bits.wrapping_add((step ^ neg) - neg);
+    // From a zero: the smallest subnormal, with the step's sign.
+    let tiny = if down { i32::MIN | 1 } else { 1 };
+    let y = f32::from_bits(if bits & i32::MAX == 0 { tiny } else { stepped } as u32);
+    // `x` itself where there is no step, where `x` is a NaN, and where the
+    // step went past an infinity (into a NaN).
+    #[allow(clippy::eq_op)]
+    let keep = (step == 0) | (x != x) | (y != y);
+    if keep { x } else { y }
 }
 
 /// [`round_away`] component by component, with the standard library's
@@ -699,14 +729,15 @@ mod tests {
         );
     }
 
-    /// The SSE2 rounding step gives the standard library's `next_up` /
-    /// `next_down` bits for every kind of float and offset: zeros of both
+    /// The SSE2 rounding step and the one-lane step give the standard
+    /// library's `next_up` / `next_down` bits for every kind of float and
+    /// offset: zeros of both
     /// signs, subnormals, the largest finite floats, infinities and NaNs
     /// (these are where bit arithmetic on floats goes wrong), then random
     /// bit patterns.
     #[cfg(target_arch = "x86_64")]
     #[test]
-    fn sse2_rounding_step_is_next_up_and_next_down_bit_for_bit() {
+    fn rounding_steps_are_next_up_and_next_down_bit_for_bit() {
         let mut specials = vec![
             0.0f32,
             f32::from_bits(1),
@@ -735,6 +766,8 @@ mod tests {
             let (a, b) = (round_away_sse2(x, o), round_away_scalar(x, o));
             let bits = |v: Vec3A| v.to_array().map(f32::to_bits);
             assert_eq!(bits(a), bits(b), "x = {x:?}, offset = {o:?}");
+            let lane = Vec3A::from_array(std::array::from_fn(|i| round_away_lane(x[i], o[i])));
+            assert_eq!(bits(lane), bits(b), "lane: x = {x:?}, offset = {o:?}");
         };
         for &x in &specials {
             for &o in &offsets {

@@ -9,7 +9,8 @@
 //! - [`rays`]: structure-of-arrays batches; [`camera`]: camera rays
 //! - [`trace`]: closest-hit and any-hit queries through the BVHs
 //! - [`surface`]: hit reconstruction; [`shade`]: Whitted's local terms and
-//!   the secondary rays a hit spawns
+//!   the secondary rays a hit spawns; [`shade8`]: both for eight hits at
+//!   once
 //! - [`waves`]: the wave loop; [`adaptive`]: Whitted's adaptive
 //!   anti-aliasing on top of it; [`reference`](mod@reference): the recursive integrator
 //!   that checks it; [`capture`]: frozen ray sets for benchmarks
@@ -24,6 +25,7 @@ pub mod rays;
 pub mod reference;
 pub mod scene;
 pub mod shade;
+pub mod shade8;
 pub mod stats;
 pub mod surface;
 pub mod tiles;

@@ -19,11 +19,12 @@ use super::camera;
 use super::emitters::AreaScratch;
 use super::rays::{Path, RayKind, ShadowBatch, Wave};
 use super::scene::RenderScene;
-use super::shade::{SpawnRules, Spawned, shade, visibility};
+use super::shade::{Secondary, ShadowQuery, SpawnRules, Spawned, shade, visibility};
+use super::shade8::{LANES, Shaded8, frame_shades_in_lanes, lane_material, shade8};
 use super::stats::RenderStats;
 use super::surface::surface;
 use super::tiles::Tile;
-use super::trace::packet::{LANES, PacketStacks, intersect_batch, occluded_batch};
+use super::trace::packet::{self, PacketStacks, intersect_batch, occluded_batch};
 use super::trace::{Hit, NO_HIT};
 #[cfg(target_arch = "x86_64")]
 use crate::geom::simd::Avx2;
@@ -332,10 +333,10 @@ impl<'a> Stages<'a> {
             0..wave.len(),
             stacks,
             #[inline(always)]
-            |first, h| match <&[Hit; LANES]>::try_from(h) {
+            |first, h| match <&[Hit; packet::LANES]>::try_from(h) {
                 // A full packet as one fixed-size block (a copy of run-time
                 // length is a call to `memcpy`).
-                Ok(h) => hits[first..first + LANES].copy_from_slice(h),
+                Ok(h) => hits[first..first + packet::LANES].copy_from_slice(h),
                 Err(_) => hits[first..first + h.len()].copy_from_slice(h),
             },
         );
@@ -383,7 +384,13 @@ impl<'a> Stages<'a> {
         self.shade_in::<PLAIN>(unsafe { Avx2::new_unchecked() }, ws)
     }
 
-    /// [`Stages::shade`]'s body, for either build.
+    /// [`Stages::shade`]'s body, for either build. The hits are taken
+    /// eight at a time: where lanes can shade the hits of the instance the
+    /// group's first hit is on ([`lane_material`]), those of the group that
+    /// are on it are shaded at once ([`shade8`]), and the others one by one
+    /// ([`surface`], [`shade`]). Each hit's results then reach its pixel and
+    /// the next batches in the group's order, so the waves and the pixels'
+    /// sums are the ones the one-by-one shading makes.
     #[inline(always)]
     fn shade_in<const PLAIN: bool>(&mut self, isa: impl Simd, ws: &mut Workspace) {
         let Workspace {
@@ -405,39 +412,67 @@ impl<'a> Stages<'a> {
         let paths = wave.paths();
         let ([ox, oy, oz], [dx, dy, dz]) = (wave.rays().origins(), wave.rays().directions());
         let hits = &hits[..n];
-        for i in 0..n {
-            let Path {
-                weight,
-                pixel,
-                depth,
-                ..
-            } = paths[i];
-            let hit = &hits[i];
-            if hit.instance == NO_HIT {
-                self.out[pixel as usize] += weight * scene.background;
-                continue;
+        let in_lanes = PLAIN && frame_shades_in_lanes(scene);
+        let mut shaded = Shaded8::default();
+        for first in (0..n).step_by(LANES) {
+            let len = (n - first).min(LANES);
+            let group = &hits[first..first + len];
+            let mut together = 0u8;
+            if in_lanes {
+                let lead = group.iter().find(|h| h.instance != NO_HIT);
+                if let Some((ii, m)) =
+                    lead.and_then(|h| Some((h.instance, lane_material(scene, h.instance)?)))
+                {
+                    for (j, h) in group.iter().enumerate() {
+                        together |= ((h.instance == ii) as u8) << j;
+                    }
+                    if together.count_ones() < LANES_TOGETHER_MIN {
+                        together = 0;
+                    } else {
+                        // A full group's columns as fixed-size blocks (a copy
+                        // of run-time length is a call to `memcpy`).
+                        let column = |c: &[f32]| {
+                            let mut lanes = [0.0; LANES];
+                            if len == LANES {
+                                lanes.copy_from_slice(&c[first..first + LANES]);
+                            } else {
+                                lanes[..len].copy_from_slice(&c[first..first + len]);
+                            }
+                            lanes
+                        };
+                        let o = [column(ox), column(oy), column(oz)];
+                        let d = [column(dx), column(dy), column(dz)];
+                        let (mut t, mut shift) = ([0.0; LANES], [0.0; LANES]);
+                        for (j, h) in group.iter().enumerate() {
+                            (t[j], shift[j]) = (h.t, h.u);
+                        }
+                        let inst = &scene.instances[ii as usize];
+                        shade8(isa, scene, inst, m, &o, &d, &t, &shift, &mut shaded);
+                    }
+                }
             }
-            let d = Vec3A::new(dx[i], dy[i], dz[i]);
-            let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, hit);
-            let rules = &self.rules;
-            let local = shade::<PLAIN>(
-                isa,
-                scene,
-                d,
-                &s,
-                self.stats,
-                area,
-                #[inline(always)]
-                |q| {
+            for (j, hit) in group.iter().enumerate() {
+                let i = first + j;
+                let Path {
+                    weight,
+                    pixel,
+                    depth,
+                    ..
+                } = paths[i];
+                if hit.instance == NO_HIT {
+                    self.out[pixel as usize] += weight * scene.background;
+                    continue;
+                }
+                let rules = &self.rules;
+                let shadow = |q: ShadowQuery| {
                     let batch = if q.area {
                         &mut *area_shadows
                     } else {
                         &mut *shadows
                     };
                     batch.push(q.origin, q.dir, q.t_max, weight * q.contribution, pixel);
-                },
-                #[inline(always)]
-                |stats, spawned, ray| {
+                };
+                let spawn = |stats: &mut RenderStats, spawned, ray: Secondary| {
                     let kind = match spawned {
                         Spawned::Reflected => RayKind::Reflection,
                         Spawned::Refracted | Spawned::Passed => RayKind::Refraction,
@@ -451,9 +486,16 @@ impl<'a> Stages<'a> {
                         };
                         next.push(ray.origin, ray.dir, f32::INFINITY, path);
                     }
-                },
-            );
-            self.out[pixel as usize] += weight * local;
+                };
+                let local = if together & (1 << j) != 0 {
+                    shaded.hand_on(j, self.stats, shadow, spawn)
+                } else {
+                    let d = Vec3A::new(dx[i], dy[i], dz[i]);
+                    let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, hit);
+                    shade::<PLAIN>(isa, scene, d, &s, self.stats, area, shadow, spawn)
+                };
+                self.out[pixel as usize] += weight * local;
+            }
         }
     }
 
@@ -511,6 +553,13 @@ impl<'a> Stages<'a> {
         blocked
     }
 }
+
+/// The fewest hits of a group on one instance for them to be shaded at
+/// once: the eight lanes cost the same however few of them count, about
+/// as much as two hits shaded one by one. (Callgrind, 320x180: with 1, 2
+/// and 4, the classic scene at 9 spp took 533.0, 532.8 and 533.1 M
+/// instructions, glass_floor at 4 spp 643.9, 643.2 and 642.4 M.)
+const LANES_TOGETHER_MIN: u32 = 2;
 
 #[cfg(test)]
 mod tests {
