@@ -17,7 +17,7 @@
 //! |---|---|---|
 //! | [`scene`] | load | RON schema, validation and error locations; glTF import; OBJ and PLY; limits on loaded values; ECS components; animation data |
 //! | [`systems`] | per frame | animate, transforms, place (lights and cameras on nodes), accel (BVHs), plan, extract |
-//! | [`render`] | trace | render data ([`render::scene`]), rays, trace, surface, shade, the wave loop, the reference integrator, film |
+//! | [`render`] | trace | render data ([`render::scene`]), rays, trace, surface, shade (one hit, or eight at once), the wave loop, the reference integrator, film |
 //! | [`image_io`] | write | image files, image comparison |
 //! | [`sequence`] | write | animations: frame paths, ranges, shards, the sequence loop |
 //! | [`sweep`] | measure | time against error over quality knobs |

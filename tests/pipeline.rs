@@ -323,12 +323,18 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
         assert!(scenes.iter().any(|s| s == name), "{name}: {scenes:?}");
     }
     // What the rays reached: enough of every path to mean something.
-    assert!(checked > 10_000, "{checked} lanes");
+    // (40,413 lanes, 19,975 back faces, 4,232 under total internal
+    // reflection, 3,190 lights behind the surface and 12,645 queries sent,
+    // when written.)
+    assert!(checked > 20_000, "{checked} lanes");
     assert!(
-        back_faces > 500 && tir > 100,
+        back_faces > 10_000 && tir > 2_000,
         "{back_faces} back faces, {tir} TIR"
     );
-    assert!(behind > 500 && sent > 5_000, "{behind} behind, {sent} sent");
+    assert!(
+        behind > 1_500 && sent > 6_000,
+        "{behind} behind, {sent} sent"
+    );
 }
 
 #[test]
