@@ -333,11 +333,13 @@ fn round_away(x: Vec3A, offset: Vec3A) -> Vec3A {
     }
 }
 
-/// [`round_away`] for one component: `x` one float further toward the side
-/// `offset` points to. The SSE2 form's integer arithmetic on the float's
-/// bits, written for one lane, so that a loop over eight lanes runs as
-/// vector code (the shading of eight hits at once, `render::shade8`): the
-/// same bits as [`round_away_scalar`] for every input (`tests`).
+/// The last step of [`RayOrigins::toward`] for one component: `x` one
+/// float further toward the side `offset` points to (`next_up` where it is
+/// positive, `next_down` where negative, `x` where zero or NaN). The
+/// three-component SSE2 form's integer arithmetic on the float's bits,
+/// written for one lane, so that a loop over eight lanes runs as vector
+/// code (the shading of eight hits at once, `render::shade8`): the same
+/// bits as `next_up` and `next_down` for every input (`tests`).
 #[inline(always)]
 pub fn round_away_lane(x: f32, offset: f32) -> f32 {
     let (up, down) = (offset > 0.0, offset < 0.0);
