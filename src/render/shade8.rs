@@ -18,8 +18,8 @@
 //! The lanes' results are handed back whole ([`Shaded8`]); the wave loop
 //! then adds them to the pixels and the next waves lane by lane, in the
 //! order the one-hit code would, so the waves and the sums are the same.
-//! (`tests` hold every lane to `surface` and `shade` on the shipped
-//! scenes' hits.)
+//! (`tests/pipeline.rs` holds every lane to `surface` and `shade` on the
+//! shipped scenes' hits, and the frames to the full build's.)
 
 use std::f32::consts::FRAC_1_PI;
 
