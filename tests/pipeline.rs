@@ -162,14 +162,20 @@ fn plain_shading_gives_the_full_builds_bits_where_it_applies() {
 /// Hits shaded eight at a time (`render::shade8`) get, lane by lane, what
 /// `surface` and `shade` give each one, bit for bit: the same local terms,
 /// shadow queries (in light order), skipped-light counts and secondary rays.
-/// On every shipped scene whose frames shade in lanes, for rays from random
-/// points toward each instance that lanes shade, and for the reflected and
-/// refracted rays those spawn, to depth 8 (inside glass, grazing, under
-/// total internal reflection); partial groups included.
+/// On every shipped scene whose frames shade in lanes, and on a generated
+/// scene (glass and mirror spheres, a checkered quad, a plane, a
+/// directional and a point light) far from the world's origin at scales
+/// from 1e-4 to 1e4, for rays from random points toward each instance that
+/// lanes shade, and for the reflected and refracted rays those spawn, to
+/// depth 8 (inside glass, grazing, under total internal reflection);
+/// partial groups included.
 #[test]
 fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
+    use common::TestShape;
     use glam::Vec3A;
     use wavetrace::geom::simd::Baseline;
+    use wavetrace::light::Light;
+    use wavetrace::material::{Albedo, Material};
     use wavetrace::render::emitters::AreaScratch;
     use wavetrace::render::scene::InstanceShape;
     use wavetrace::render::shade::{Secondary, ShadowQuery, Spawned, shade};
@@ -177,6 +183,7 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
     use wavetrace::render::stats::RenderStats;
     use wavetrace::render::surface::surface;
     use wavetrace::render::trace::{Hit, intersect};
+    use wavetrace::scene::components::Shape;
 
     /// Everything a hit's shading hands on, as bits.
     #[derive(Debug, Default, PartialEq)]
@@ -204,25 +211,108 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
         bits
     };
 
+    // The shipped scenes, then a glass sphere, a mirror sphere, a checkered
+    // quad and a plane under a directional and a point light, far from the
+    // world's origin, at scales from 1e-4 to 1e4 (each with its scale).
+    let mut frames = Vec::new();
+    for file in common::scenes_dir_files() {
+        let mut scene = wavetrace::load_scene(&file).unwrap();
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        frames.push((name, common::extract(&mut scene), 1.0));
+    }
+    for scale in [1e-4, 1e-2, 1.0, 1e2, 1e4] {
+        let at = |x: f64, y: f64, z: f64| {
+            DVec3::new(3e3, -2e3, 7e3) * scale + DVec3::new(x, y, z) * scale
+        };
+        let glass = Material {
+            diffuse: 0.0,
+            transmit: Vec3::ONE,
+            ior: 1.5,
+            fresnel: true,
+            ..Material::default()
+        };
+        let mirror = Material {
+            diffuse: 0.2,
+            reflect: Vec3::splat(0.7),
+            ..Material::default()
+        };
+        let checker = Material {
+            albedo: Albedo::Checker {
+                size: scale,
+                a: Vec3::new(0.8, 0.1, 0.1),
+                b: Vec3::new(0.9, 0.8, 0.2),
+            },
+            ..Material::default()
+        };
+        let sphere = |radius: f64| {
+            TestShape::Analytic(Shape::Sphere {
+                radius: radius as f32,
+            })
+        };
+        let mut scene = common::build_scene(
+            common::camera_at(at(0.0, 1.6, -5.0), at(0.0, 0.9, 0.0)),
+            Vec3::new(0.05, 0.1, 0.3),
+            &[
+                Light::Directional {
+                    direction: DVec3::new(0.4, -1.0, 0.6).normalize(),
+                    irradiance: Vec3::splat(3.0),
+                },
+                Light::Point {
+                    position: at(2.0, 4.0, -2.0),
+                    intensity: Vec3::splat((20.0 * scale * scale) as f32),
+                },
+            ],
+            vec![
+                (
+                    sphere(0.75 * scale),
+                    common::translated(at(0.8, 0.75, -0.6)),
+                    glass,
+                ),
+                (
+                    sphere(scale),
+                    common::translated(at(-0.9, 1.0, 1.2)),
+                    mirror,
+                ),
+                (
+                    TestShape::Analytic(Shape::Quad {
+                        half_x: (6.0 * scale) as f32,
+                        half_z: (6.0 * scale) as f32,
+                    }),
+                    common::translated(at(0.0, 0.0, 0.0)),
+                    checker,
+                ),
+                (
+                    TestShape::Analytic(Shape::Plane),
+                    common::translated(at(0.0, -0.5, 0.0)),
+                    Material::default(),
+                ),
+            ],
+        );
+        frames.push((
+            format!("generated at scale {scale:e}"),
+            common::extract(&mut scene),
+            scale,
+        ));
+    }
+
     let mut rng = common::Rng::new(0x5eed);
     let (mut checked, mut scenes) = (0usize, Vec::new());
     let (mut back_faces, mut tir, mut behind, mut sent) = (0, 0, 0, 0);
-    for file in common::scenes_dir_files() {
-        let mut scene = wavetrace::load_scene(&file).unwrap();
-        let rs = common::extract(&mut scene);
-        if !frame_shades_in_lanes(&rs) {
+    for (name, rs, scale) in &frames {
+        let scale = *scale;
+        if !frame_shades_in_lanes(rs) {
             continue;
         }
         let mut scratch = AreaScratch::default();
         // The one-hit shading of a hit of ray (o, d), and its secondary rays.
         let mut one_hit = |o: Vec3A, d: Vec3A, hit: &Hit, spawned: &mut Vec<(Vec3A, Vec3A)>| {
-            let s = surface(&rs, o, d, hit);
+            let s = surface(rs, o, d, hit);
             let mut h = Handed::default();
             let mut queries = Vec::new();
             let mut spawns = Vec::new();
             let local = shade::<true>(
                 Baseline,
-                &rs,
+                rs,
                 d,
                 &s,
                 &mut h.stats,
@@ -239,12 +329,12 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
         // Rays toward every instance that lanes shade, then what they spawn.
         let mut rays = Vec::new();
         for (ii, inst) in rs.instances.iter().enumerate() {
-            if lane_material(&rs, ii as u32).is_none() {
+            if lane_material(rs, ii as u32).is_none() {
                 continue;
             }
             let size = match inst.shape {
                 InstanceShape::Sphere { radius } => radius as f64,
-                _ => 2.0,
+                _ => 2.0 * scale,
             };
             let centre = inst.to_world.affine.translation.as_dvec3();
             for _ in 0..300 {
@@ -264,12 +354,12 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
         for _depth in 0..8 {
             let mut next = Vec::new();
             for &(o, d) in &rays {
-                let hit = intersect(&rs, o, d, f32::INFINITY);
+                let hit = intersect(rs, o, d, f32::INFINITY);
                 if !hit.is_hit() {
                     continue;
                 }
                 let handed = one_hit(o, d, &hit, &mut next);
-                if lane_material(&rs, hit.instance).is_some() {
+                if lane_material(rs, hit.instance).is_some() {
                     by_instance[hit.instance as usize].push((o, d, hit, handed));
                 }
             }
@@ -279,7 +369,7 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
         for (ii, hits) in by_instance.iter().enumerate() {
             let inst = &rs.instances[ii];
             for group in hits.chunks(LANES) {
-                let m = lane_material(&rs, ii as u32).unwrap();
+                let m = lane_material(rs, ii as u32).unwrap();
                 let (mut o, mut d) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
                 let (mut t, mut shift) = ([0.0; LANES], [0.0; LANES]);
                 for (j, (oj, dj, hit, _)) in group.iter().enumerate() {
@@ -288,7 +378,7 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
                     }
                     (t[j], shift[j]) = (hit.t, hit.u);
                 }
-                shade8(Baseline, &rs, inst, m, &o, &d, &t, &shift, &mut lanes);
+                shade8(Baseline, rs, inst, m, &o, &d, &t, &shift, &mut lanes);
                 for (j, (oj, dj, hit, want)) in group.iter().enumerate() {
                     let mut got = Handed::default();
                     let mut queries = Vec::new();
@@ -302,13 +392,8 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
                     got.local = b3(local.to_array());
                     got.queries = queries.into_iter().map(query).collect();
                     got.spawns = spawns.iter().map(|(k, r)| (*k, secondary(r))).collect();
-                    assert_eq!(
-                        got,
-                        *want,
-                        "{}: lane {j}, {oj} + t {dj}: {hit:?}",
-                        file.display()
-                    );
-                    let s = surface(&rs, Vec3A::ZERO, *dj, hit);
+                    assert_eq!(got, *want, "{name}: lane {j}, {oj} + t {dj}: {hit:?}");
+                    let s = surface(rs, Vec3A::ZERO, *dj, hit);
                     back_faces += (dj.dot(s.ng) > 0.0) as usize;
                     tir += want.stats.total_internal_reflections;
                     behind += want.stats.shadow_skipped_behind;
@@ -317,22 +402,27 @@ fn hits_shaded_in_lanes_are_the_one_hit_shading_bit_for_bit() {
                 }
             }
         }
-        scenes.push(file.file_name().unwrap().to_string_lossy().into_owned());
+        scenes.push(name.clone());
     }
-    for name in ["whitted.ron", "glass_floor.ron", "spotlight.ron"] {
+    for name in [
+        "whitted.ron",
+        "glass_floor.ron",
+        "spotlight.ron",
+        "generated at scale 1e4",
+    ] {
         assert!(scenes.iter().any(|s| s == name), "{name}: {scenes:?}");
     }
     // What the rays reached: enough of every path to mean something.
-    // (40,413 lanes, 19,975 back faces, 4,232 under total internal
-    // reflection, 3,190 lights behind the surface and 12,645 queries sent,
-    // when written.)
-    assert!(checked > 20_000, "{checked} lanes");
+    // (62,865 lanes, 32,989 back faces, 4,761 under total internal
+    // reflection, 20,150 lights behind the surface and 33,333 queries sent,
+    // when written; each generated scale gave about 4,500 lanes.)
+    assert!(checked > 30_000, "{checked} lanes");
     assert!(
-        back_faces > 10_000 && tir > 2_000,
+        back_faces > 15_000 && tir > 2_000,
         "{back_faces} back faces, {tir} TIR"
     );
     assert!(
-        behind > 1_500 && sent > 6_000,
+        behind > 10_000 && sent > 15_000,
         "{behind} behind, {sent} sent"
     );
 }
