@@ -28,6 +28,20 @@ fn grown(len: usize) -> usize {
     (2 * len).max(64)
 }
 
+/// Column `c`'s entries `first..first + n` (`n <= 8`) as eight lanes, zero
+/// past `n`: [`put8`]'s reverse, a full group read as one fixed-size block
+/// (vector moves; a slice copy of run-time length is a call to `memcpy`).
+#[inline(always)]
+pub fn get8(c: &[f32], first: usize, n: usize) -> [f32; 8] {
+    let mut lanes = [0.0; 8];
+    if n == 8 {
+        lanes.copy_from_slice(&c[first..first + 8]);
+    } else {
+        lanes[..n].copy_from_slice(&c[first..first + n]);
+    }
+    lanes
+}
+
 /// Writes the first `n` (at most eight) of `v` to `c[first..]`: a full
 /// group as one fixed-size block (vector moves; a copy or fill of run-time
 /// length is a call to `memcpy` or `memset`).

@@ -151,6 +151,12 @@ pub fn frame_shades_in_lanes(scene: &RenderScene) -> bool {
 /// The material of instance `ii`'s hits if lanes can shade them: a sphere,
 /// quad or plane placed by a translation (its surface point is moved by
 /// additions, its normal not at all), with an untextured material.
+///
+/// Checked for each group of eight hits (a few loads and comparisons): a
+/// flag decided at extraction instead, in the render data or on the
+/// instance, took more instructions (the classic scene 534.6 M and 536.3 M
+/// against 532.8 M, callgrind, 320x180, 9 spp), where the larger code kept
+/// fewer values in registers.
 #[inline]
 pub fn lane_material(scene: &RenderScene, ii: u32) -> Option<&Material> {
     let inst = &scene.instances[ii as usize];
@@ -488,10 +494,7 @@ fn light_lanes(
             position,
             intensity,
         } => {
-            let v = to_light(position, p);
-            let r2 = dot(&v, &v);
-            let inv = f8(|i| r2[i].sqrt().recip());
-            let wi = v8(|a| f8(|i| v[a][i] * inv[i]));
+            let (v, r2, wi) = to_light(position, p);
             let intensity = intensity.to_array();
             let e = v8(|a| f8(|i| intensity[a] / r2[i]));
             out.t_max = SHADOW_END;
@@ -505,10 +508,7 @@ fn light_lanes(
             cos_inner,
             cos_outer,
         } => {
-            let v = to_light(position, p);
-            let r2 = dot(&v, &v);
-            let inv = f8(|i| r2[i].sqrt().recip());
-            let wi: V8 = v8(|a| f8(|i| v[a][i] * inv[i]));
+            let (v, r2, wi) = to_light(position, p);
             let dir = direction.to_array();
             // `direction.dot(-wi)`.
             let c = f8(|i| dir[0] * -wi[0][i] + dir[1] * -wi[1][i] + dir[2] * -wi[2][i]);
@@ -550,9 +550,14 @@ fn light_lanes(
     out.origin = toward(p, ng, offset, &wi);
 }
 
-/// `position - p` in each lane.
+/// `v = position - p`, its squared length and the unit direction
+/// `v / |v|` (as `v * (1 / sqrt(r2))`) in each lane.
 #[inline(always)]
-fn to_light(position: Vec3A, p: &V8) -> V8 {
+fn to_light(position: Vec3A, p: &V8) -> (V8, F8, V8) {
     let q = position.to_array();
-    v8(|a| f8(|i| q[a] - p[a][i]))
+    let v = v8(|a| f8(|i| q[a] - p[a][i]));
+    let r2 = dot(&v, &v);
+    let inv = f8(|i| r2[i].sqrt().recip());
+    let wi = v8(|a| f8(|i| v[a][i] * inv[i]));
+    (v, r2, wi)
 }

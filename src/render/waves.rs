@@ -17,7 +17,7 @@ use glam::{Vec3, Vec3A};
 
 use super::camera;
 use super::emitters::AreaScratch;
-use super::rays::{Path, RayKind, ShadowBatch, Wave};
+use super::rays::{Path, RayKind, ShadowBatch, Wave, get8};
 use super::scene::RenderScene;
 use super::shade::{Secondary, ShadowQuery, SpawnRules, Spawned, shade, visibility};
 use super::shade8::{LANES, Shaded8, frame_shades_in_lanes, lane_material, shade8};
@@ -429,17 +429,7 @@ impl<'a> Stages<'a> {
                     if together.count_ones() < LANES_TOGETHER_MIN {
                         together = 0;
                     } else {
-                        // A full group's columns as fixed-size blocks (a copy
-                        // of run-time length is a call to `memcpy`).
-                        let column = |c: &[f32]| {
-                            let mut lanes = [0.0; LANES];
-                            if len == LANES {
-                                lanes.copy_from_slice(&c[first..first + LANES]);
-                            } else {
-                                lanes[..len].copy_from_slice(&c[first..first + len]);
-                            }
-                            lanes
-                        };
+                        let column = |c: &[f32]| get8(c, first, len);
                         let o = [column(ox), column(oy), column(oz)];
                         let d = [column(dx), column(dy), column(dz)];
                         let (mut t, mut shift) = ([0.0; LANES], [0.0; LANES]);

@@ -49,7 +49,7 @@ use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::Rays8Moved;
 use crate::geom::prefetch;
 use crate::geom::simd::Simd;
-use crate::render::rays::RayBatch;
+use crate::render::rays::{RayBatch, get8};
 use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
 
 /// Rays per packet.
@@ -724,20 +724,6 @@ fn masked(x: F8, keep: &[u32; LANES]) -> F8 {
     std::array::from_fn(|i| intersect::kept(x[i], keep[i]))
 }
 
-/// Column `src`'s entries `first..first + n` (`n <= 8`) as lanes, zero
-/// past `n`. A full group is copied as one fixed-size block (vector moves;
-/// a slice copy of run-time length is a call to `memcpy`).
-#[inline(always)]
-fn column(src: &[f32], first: usize, n: usize) -> F8 {
-    let mut c = [0.0; LANES];
-    if n == LANES {
-        c.copy_from_slice(&src[first..first + LANES]);
-    } else {
-        c[..n].copy_from_slice(&src[first..first + n]);
-    }
-    c
-}
-
 /// Up to eight rays of `rays` from `first` (`n` of them) as the packet of
 /// render-space rays `p`, every field of it written (the packet is reused
 /// from group to group: built in place, it is not copied out as a return
@@ -752,10 +738,10 @@ fn column(src: &[f32], first: usize, n: usize) -> F8 {
 #[inline(always)]
 fn load(isa: impl Simd, p: &mut Packet, rays: &RayBatch, first: usize, n: usize) -> u8 {
     let (o, d) = (rays.origins(), rays.directions());
-    let t = column(rays.t_max(), first, n);
+    let t = get8(rays.t_max(), first, n);
     for a in 0..3 {
-        p.r.o[a] = column(o[a], first, n);
-        p.r.d[a] = column(d[a], first, n);
+        p.r.o[a] = get8(o[a], first, n);
+        p.r.d[a] = get8(d[a], first, n);
     }
     let mut valid = [0i32; LANES];
     for (i, v) in valid.iter_mut().enumerate() {
