@@ -29,7 +29,7 @@ fn grown(len: usize) -> usize {
 }
 
 /// Column `c`'s entries `first..first + n` (`n <= 8`) as eight lanes, zero
-/// past `n`: [`put8`]'s reverse, a full group read as one fixed-size block
+/// past `n`: `put8`'s reverse, a full group read as one fixed-size block
 /// (vector moves; a slice copy of run-time length is a call to `memcpy`).
 #[inline(always)]
 pub fn get8(c: &[f32], first: usize, n: usize) -> [f32; 8] {
