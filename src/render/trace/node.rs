@@ -10,7 +10,7 @@
 //! comparison, each across the eight children at once. The tree, its
 //! child order and its child metadata are obvhs' own, so obvhs'
 //! `traverse!` macro walks it unchanged and visits children in the CWBVH's
-//! octant order. [`RayInterval`] and [`Node8::children_hit_interval`] test
+//! octant order. [`RayInterval`] and [`children_hit_interval`] test
 //! a packet whose rays share an octant against the eight children at once.
 
 use glam::{UVec2, Vec3A};
@@ -239,17 +239,24 @@ impl Node8 {
 /// per axis, the range of the lanes' origins and of their inverse
 /// directions (the interval-arithmetic frustum of Boulos, Edwards, Butler,
 /// Shirley and Wald 2007, "Packet-based Whitted and distribution ray
-/// tracing"). [`Node8::children_hit_interval`] tests it against eight
-/// children at once, as one ray is tested.
+/// tracing"), kept as what [`children_hit_interval`] reads: it tests the
+/// interval against eight children at once, as one ray is tested.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RayInterval {
     /// Per axis, whether the lanes' `inv` are negative (the high plane is
     /// where they enter).
     pub negative: [bool; 3],
-    pub o_lo: [f32; 3],
-    pub o_hi: [f32; 3],
-    pub inv_lo: [f32; 3],
-    pub inv_hi: [f32; 3],
+    /// Per axis, the end of the origins' range that gives the least entry
+    /// distances (the greatest origin where `inv` is positive, the least
+    /// where it is negative), and the end that gives the greatest exit
+    /// distances (the other): chosen once here, not at every node.
+    o_enter: [f32; 3],
+    o_leave: [f32; 3],
+    inv_lo: [f32; 3],
+    inv_hi: [f32; 3],
+    /// Per axis, where an exit plane's offset `y` from `o_leave` starts to
+    /// take `inv_hi`: see [`children_hit_interval`].
+    up_from: [f32; 3],
 }
 
 impl RayInterval {
@@ -258,69 +265,83 @@ impl RayInterval {
     /// (where `negative` says).
     #[inline(always)]
     pub fn new(o: &[F8; 3], inv: &[F8; 3], lanes: u8, negative: [bool; 3]) -> Self {
+        let mut o_lo = [f32::INFINITY; 3];
+        let mut o_hi = [f32::NEG_INFINITY; 3];
         let mut r = Self {
             negative,
-            o_lo: [f32::INFINITY; 3],
-            o_hi: [f32::NEG_INFINITY; 3],
             inv_lo: [f32::INFINITY; 3],
             inv_hi: [f32::NEG_INFINITY; 3],
+            ..Self::default()
         };
         let mut m = lanes;
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
             for a in 0..3 {
-                r.o_lo[a] = r.o_lo[a].min(o[a][i]);
-                r.o_hi[a] = r.o_hi[a].max(o[a][i]);
+                o_lo[a] = o_lo[a].min(o[a][i]);
+                o_hi[a] = o_hi[a].max(o[a][i]);
                 r.inv_lo[a] = r.inv_lo[a].min(inv[a][i]);
                 r.inv_hi[a] = r.inv_hi[a].max(inv[a][i]);
             }
+        }
+        for a in 0..3 {
+            (r.o_enter[a], r.o_leave[a]) = if negative[a] {
+                (o_lo[a], o_hi[a])
+            } else {
+                (o_hi[a], o_lo[a])
+            };
+            // Negative `inv`: `y > 0`, which is `y >=` the least positive
+            // (subnormal) f32, NaN failing both; positive: `y >= 0`. (The
+            // renderer never sets the CPU to flush subnormals to zero.)
+            r.up_from[a] = if negative[a] { f32::from_bits(1) } else { 0.0 };
         }
         r
     }
 }
 
-impl Node8 {
-    /// The children that some ray of `rays` may enter before `t_max`: every
-    /// child that [`Node8::children_hit`] finds for one of its rays (with
-    /// that ray's `t_max` at most `t_max`), and perhaps others.
-    ///
-    /// Each bound is the slab test's own arithmetic on the interval's
-    /// extreme ends, so it bounds each ray's rounded result: rounding is
-    /// monotone, and the entry distance `fl(fl(p - o) * inv)` of a ray is
-    /// at least `fl(fl(p - o_max) * inv_ext)` (`inv_ext` the least `inv`
-    /// where `p - o_max >= 0`, the greatest elsewhere), its exit at most
-    /// the mirror image. A NaN bound (`0 * inf`) is dropped, which only
-    /// widens the interval, as the slab test drops it.
-    #[inline(always)]
-    pub fn children_hit_interval(&self, isa: impl Simd, rays: &RayInterval, t_max: f32) -> u8 {
-        let mut t_near = [0.0f32; 8];
-        let mut t_far = [f32::INFINITY; 8];
-        for a in 0..3 {
-            let (near, far, o_near, o_far) = if rays.negative[a] {
-                (&self.hi[a], &self.lo[a], rays.o_lo[a], rays.o_hi[a])
-            } else {
-                (&self.lo[a], &self.hi[a], rays.o_hi[a], rays.o_lo[a])
-            };
-            let (inv_lo, inv_hi) = (rays.inv_lo[a], rays.inv_hi[a]);
-            for c in 0..8 {
-                let x = near[c] - o_near;
-                let enter = x * if x >= 0.0 { inv_lo } else { inv_hi };
-                t_near[c] = max(enter, t_near[c]);
-                let y = far[c] - o_far;
-                // Where `y` is zero, the multiplier of the greatest
-                // magnitude, so that a ray whose `0 * inf` is NaN (and
-                // drops the bound) is not bounded by another ray's zero.
-                let up = y > 0.0 || (y == 0.0 && !rays.negative[a]);
-                let leave = y * if up { inv_hi } else { inv_lo };
-                t_far[c] = min(leave, t_far[c]);
-            }
+/// The children of a node that some ray of `rays` may enter before
+/// `t_max`: every child that [`Node8::children_hit`] finds for one of its
+/// rays (with that ray's `t_max` at most `t_max`), and perhaps others.
+/// `rows` are the node's [`Node8::oriented_rows`] for the interval's
+/// octant.
+///
+/// Each bound is the slab test's own arithmetic on the interval's
+/// extreme ends, so it bounds each ray's rounded result: rounding is
+/// monotone, and the entry distance `fl(fl(p - o) * inv)` of a ray is
+/// at least `fl(fl(p - o_enter) * inv_ext)` (`inv_ext` the least `inv`
+/// where `p - o_enter >= 0`, the greatest elsewhere), its exit at most
+/// the mirror image. A NaN bound (`0 * inf`) is dropped, which only
+/// widens the interval, as the slab test drops it. Where an exit plane's
+/// offset `y` is zero, the multiplier of the greatest magnitude is taken
+/// (`inv_hi` for positive `inv`, `inv_lo` for negative), so that a ray
+/// whose `0 * inf` is NaN (and drops the bound) is not bounded by another
+/// ray's zero: `inv_hi` where `y > 0`, or `y == 0` and `inv` is positive,
+/// which is `y >= up_from`, one comparison.
+#[inline(always)]
+pub fn children_hit_interval(
+    isa: impl Simd,
+    rows: &[[&F8; 3]; 2],
+    rays: &RayInterval,
+    t_max: f32,
+) -> u8 {
+    let mut t_near = [0.0f32; 8];
+    let mut t_far = [f32::INFINITY; 8];
+    for (a, (near, far)) in rows[0].iter().zip(&rows[1]).enumerate() {
+        let (o_enter, o_leave) = (rays.o_enter[a], rays.o_leave[a]);
+        let (inv_lo, inv_hi, up_from) = (rays.inv_lo[a], rays.inv_hi[a], rays.up_from[a]);
+        for c in 0..8 {
+            let x = near[c] - o_enter;
+            let enter = x * if x >= 0.0 { inv_lo } else { inv_hi };
+            t_near[c] = max(enter, t_near[c]);
+            let y = far[c] - o_leave;
+            let leave = y * if y >= up_from { inv_hi } else { inv_lo };
+            t_far[c] = min(leave, t_far[c]);
         }
-        for f in &mut t_far {
-            *f = min(*f * WIDEN_FAR, t_max);
-        }
-        isa.le_mask(&t_near, &t_far)
     }
+    for f in &mut t_far {
+        *f = min(*f * WIDEN_FAR, t_max);
+    }
+    isa.le_mask(&t_near, &t_far)
 }
 
 /// One axis of the slab test for eight boxes: narrows `[t_near, t_far]` to
@@ -671,7 +692,8 @@ mod tests {
                 let interval = RayInterval::new(&o, &inv, 0xff, negative);
                 let t_all = t_max.iter().fold(0.0f32, |a, &b| a.max(b));
                 for node in &wide.nodes {
-                    let got = node.children_hit_interval(Baseline, &interval, t_all);
+                    let rows = node.oriented_rows(&negative);
+                    let got = children_hit_interval(Baseline, &rows, &interval, t_all);
                     let want = rays
                         .iter()
                         .fold(0, |m, r| m | node.children_hit(Baseline, r));

@@ -43,7 +43,7 @@ use std::ops::Range;
 
 use glam::Vec3A;
 
-use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, max, min};
+use super::node::{Bvh8, F8, Node8, RayInterval, WIDEN_FAR, children_hit_interval, max, min};
 use super::{BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, local_bound};
 use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::Rays8Moved;
@@ -152,9 +152,17 @@ impl Packet {
     /// The lanes `orient` saw as an interval (they share an octant).
     #[inline(always)]
     fn interval(&mut self) -> &RayInterval {
-        self.interval.get_or_insert_with(|| {
-            RayInterval::new(&self.r.o, &self.inv, self.oriented, self.negative)
-        })
+        // Not `get_or_insert_with`: its closure was left out of line, and
+        // so built for the baseline CPU.
+        match &mut self.interval {
+            Some(interval) => interval,
+            empty => empty.insert(RayInterval::new(
+                &self.r.o,
+                &self.inv,
+                self.oriented,
+                self.negative,
+            )),
+        }
     }
 
     #[inline(always)]
@@ -259,6 +267,17 @@ fn child_lanes(
     isa.le_mask(t_near, &t_far)
 }
 
+/// The greatest of `cull` and zero, NaN lanes (which enter no box) left
+/// out: a NaN is made zero first, and the rest is a tree of maxima, three
+/// vector steps rather than eight dependent ones.
+#[inline(always)]
+fn widest(cull: &F8) -> f32 {
+    let c = cull.map(|x| max(x, 0.0));
+    let m4: [f32; 4] = std::array::from_fn(|i| max(c[i], c[i + 4]));
+    let m2: [f32; 2] = std::array::from_fn(|i| max(m4[i], m4[i + 2]));
+    max(m2[0], m2[1])
+}
+
 /// What a walk does at a primitive. A trait rather than a closure: its
 /// `#[inline(always)]` method is inlined into the dispatching function, so
 /// it is compiled with that function's target features (a closure the
@@ -345,9 +364,10 @@ fn walk<const DEFER: bool>(
         // Lanes that share an octant first test the children as one
         // interval, and then only the children it may enter lane by lane.
         let occupied = node.occupied();
+        let rows = node.oriented_rows(&rays.negative);
         let candidates = if rays.uniform && occupied.count_ones() >= INTERVAL_MIN_CHILDREN {
-            let far = rays.cull.iter().fold(0.0f32, |a, &b| max(b, a));
-            node.children_hit_interval(isa, rays.interval(), far) & occupied
+            let far = widest(&rays.cull);
+            children_hit_interval(isa, &rows, rays.interval(), far) & occupied
         } else {
             occupied
         };
@@ -360,7 +380,6 @@ fn walk<const DEFER: bool>(
         let base = stack.len();
         let mut keys = [0.0f32; 8];
         let mut n = 0;
-        let rows = node.oriented_rows(&rays.negative);
         for c in lanes(candidates) {
             let mut t_near = [0.0f32; LANES];
             let hit = child_lanes(isa, node, &rows, c, rays, &mut t_near) & m & active;
