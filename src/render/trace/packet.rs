@@ -209,13 +209,20 @@ pub struct PacketStacks {
 /// Benthin, Wald, Woop, Ernst and Mark 2012, "Combining single and packet
 /// ray tracing for arbitrary ray distributions". One rather than two: the
 /// shared primary rays took 1.7% fewer instructions (0.977 -> 0.961 G) and
-/// 1.03x less time, shadow and incoherent rays the same time.
+/// 1.03x less time, shadow and incoherent rays the same time. Embree's
+/// hybrid kernels, for packets of eight rays over eight-wide nodes, switch
+/// at seven lanes or fewer (its `switchThreshold`); here three and seven
+/// made the shared primary and shadow rays 1.1x and 1.4x slower.
 const LANE_WALK_MAX: u32 = 1;
 
 /// A node with at least this many children is first tested against the
 /// packet as one interval (where the lanes share an octant): that test
 /// costs about two children's lane-by-lane tests, and pays where it can
-/// cull several children.
+/// cull several children. Two rather than four cut the shared shadow
+/// rays' walk by 2% (1111.5 -> 1087.5 M instructions) but cost the
+/// renders 7% and 4% (the classic scene 533.0 -> 570.8 M, glass_floor
+/// 645.5 -> 669.7 M), where a TLAS node over two or three instances
+/// rarely culls any.
 const INTERVAL_MIN_CHILDREN: u32 = 4;
 
 /// The lanes whose ray hits child `c` of `boxes`, and where each enters it:
