@@ -17,7 +17,7 @@ use glam::{Vec3, Vec3A};
 
 use super::camera;
 use super::emitters::AreaScratch;
-use super::rays::{Path, RayKind, ShadowBatch, Wave, get8};
+use super::rays::{Path, RayBatch, RayKind, ShadowBatch, Wave, get8};
 use super::scene::RenderScene;
 use super::shade::{Secondary, ShadowQuery, SpawnRules, Spawned, shade, visibility};
 use super::shade8::{LANES, Shaded8, frame_shades_in_lanes, lane_material, shade8};
@@ -417,30 +417,11 @@ impl<'a> Stages<'a> {
         for first in (0..n).step_by(LANES) {
             let len = (n - first).min(LANES);
             let group = &hits[first..first + len];
-            let mut together = 0u8;
-            if in_lanes {
-                let lead = group.iter().find(|h| h.instance != NO_HIT);
-                if let Some((ii, m)) =
-                    lead.and_then(|h| Some((h.instance, lane_material(scene, h.instance)?)))
-                {
-                    for (j, h) in group.iter().enumerate() {
-                        together |= ((h.instance == ii) as u8) << j;
-                    }
-                    if together.count_ones() < LANES_TOGETHER_MIN {
-                        together = 0;
-                    } else {
-                        let column = |c: &[f32]| get8(c, first, len);
-                        let o = [column(ox), column(oy), column(oz)];
-                        let d = [column(dx), column(dy), column(dz)];
-                        let (mut t, mut shift) = ([0.0; LANES], [0.0; LANES]);
-                        for (j, h) in group.iter().enumerate() {
-                            (t[j], shift[j]) = (h.t, h.u);
-                        }
-                        let inst = &scene.instances[ii as usize];
-                        shade8(isa, scene, inst, m, &o, &d, &t, &shift, &mut shaded);
-                    }
-                }
-            }
+            let together = if in_lanes {
+                shade_group_in_lanes(isa, scene, group, first, wave.rays(), &mut shaded)
+            } else {
+                0
+            };
             for (j, hit) in group.iter().enumerate() {
                 let i = first + j;
                 let Path {
@@ -542,6 +523,47 @@ impl<'a> Stages<'a> {
         }
         blocked
     }
+}
+
+/// Shades in lanes ([`shade8`], into `shaded`) the hits of `group`, the
+/// hits of `rays` from `first` on, that are on the instance of its first
+/// hit, where lanes can shade that instance's hits ([`lane_material`]) and
+/// at least [`LANES_TOGETHER_MIN`] of the group are on it; returns those
+/// hits' bits, zero where it shaded none.
+#[inline(always)]
+fn shade_group_in_lanes(
+    isa: impl Simd,
+    scene: &RenderScene,
+    group: &[Hit],
+    first: usize,
+    rays: &RayBatch,
+    shaded: &mut Shaded8,
+) -> u8 {
+    let Some(lead) = group.iter().find(|h| h.instance != NO_HIT) else {
+        return 0;
+    };
+    let ii = lead.instance;
+    let Some(m) = lane_material(scene, ii) else {
+        return 0;
+    };
+    let mut together = 0u8;
+    for (j, h) in group.iter().enumerate() {
+        together |= ((h.instance == ii) as u8) << j;
+    }
+    if together.count_ones() < LANES_TOGETHER_MIN {
+        return 0;
+    }
+    let ([ox, oy, oz], [dx, dy, dz]) = (rays.origins(), rays.directions());
+    let column = |c: &[f32]| get8(c, first, group.len());
+    let o = [column(ox), column(oy), column(oz)];
+    let d = [column(dx), column(dy), column(dz)];
+    let (mut t, mut shift) = ([0.0; LANES], [0.0; LANES]);
+    for (j, h) in group.iter().enumerate() {
+        (t[j], shift[j]) = (h.t, h.u);
+    }
+    let inst = &scene.instances[ii as usize];
+    shade8(isa, scene, inst, m, &o, &d, &t, &shift, shaded);
+    together
 }
 
 /// The fewest hits of a group on one instance for them to be shaded at
