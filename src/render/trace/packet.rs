@@ -12,15 +12,16 @@
 //! the lanes as one interval of origins and inverse directions (Boulos et
 //! al. 2007), eight children at once, so that only the children it may
 //! enter are tested lane by lane. A child is visited with the lanes that
-//! hit it, nearest first by the leading lane's entry distance; a lane leaves the packet when its
-//! any-hit query is answered, and a stacked node is re-culled against each
-//! lane's current best on the way out. Triangles, spheres, quads and planes
-//! are tested eight lanes at a time with the one-ray tests' arithmetic per
-//! lane ([`intersect::triangle8`], [`intersect::sphere8`],
-//! [`intersect::quad8`], [`intersect::plane8`]), and a packet enters an
-//! instance placed by a translation eight lanes at once
-//! ([`RayTransform::ray8`]), so a lane's hits are the single-ray kernel's
-//! hits, bit for bit.
+//! hit it, by the leading lane's entry distance: nearest first for closest
+//! hits, and a stacked node is re-culled against each lane's current best
+//! on the way out; farthest first for any hits (see `far_first`), and a
+//! lane leaves the packet when its query is answered. Triangles, spheres,
+//! quads and planes are tested eight lanes at a time with the one-ray
+//! tests' arithmetic per lane ([`intersect::triangle8`],
+//! [`intersect::sphere8`], [`intersect::quad8`], [`intersect::plane8`]),
+//! and a packet enters an instance placed by a translation eight lanes at
+//! once ([`RayTransform::ray8`]), so a lane's hits are the single-ray
+//! kernel's hits, bit for bit.
 //!
 //! [`RayTransform::ray8`]: crate::geom::offset::RayTransform::ray8
 //!
@@ -294,6 +295,13 @@ trait Leaf {
     /// handed to their walks together ([`walk_lanes`]).
     const DEFER_MAX: u32 = LANE_WALK_MAX;
 
+    /// Whether the walk answers an any-hit query. Its lanes' `cull` then
+    /// stays as it was set (only finished lanes leave), so a stacked node
+    /// needs no re-cull on the way out, and the walk takes the farthest
+    /// child first ([`far_first`]); a closest-hit walk takes the nearest
+    /// first, so that the hits it finds narrow the rest.
+    const ANY_HIT: bool = false;
+
     /// Visits primitive slot `prim` (an index into the BVH's primitive
     /// order) with the `lanes` whose ray reached it; may lower lanes'
     /// `cull` (closest hit); returns the lanes that are finished (any hit).
@@ -341,8 +349,15 @@ fn walk<const DEFER: bool>(
         lanes: active,
         t_near: [f32::NEG_INFINITY; LANES],
     });
+    let far = far_first(leaf);
     while let Some(e) = stack.pop() {
-        let m = e.lanes & active & isa.le_mask(&e.t_near, &rays.cull);
+        // A closest-hit lane may have found a hit nearer than the node
+        // since it was pushed; an any-hit lane's `cull` has not changed.
+        let m = if far {
+            e.lanes & active
+        } else {
+            e.lanes & active & isa.le_mask(&e.t_near, &rays.cull)
+        };
         if m == 0 {
             continue;
         }
@@ -418,11 +433,18 @@ fn walk<const DEFER: bool>(
             }
         }
         // Far to near (a stable insertion sort by distance, descending),
-        // so the nearest child is walked first.
+        // so the nearest child is walked first; near to far for an
+        // any-hit walk, which takes the farthest first.
         let pushed = &mut stack[base..];
         for a in 1..n {
             let mut b = a;
-            while b > 0 && keys[b - 1] < keys[b] {
+            while b > 0
+                && (if far {
+                    keys[b - 1] > keys[b]
+                } else {
+                    keys[b - 1] < keys[b]
+                })
+            {
                 keys.swap(b - 1, b);
                 pushed.swap(b - 1, b);
                 b -= 1;
@@ -438,6 +460,24 @@ fn walk<const DEFER: bool>(
 #[inline(always)]
 fn defer_max<L: Leaf>(_: &L) -> u32 {
     L::DEFER_MAX
+}
+
+/// Whether a walk for `leaf` takes a node's farthest child first:
+/// `L::ANY_HIT`. A shadow ray leaves a surface, and the boxes around its
+/// origin, which it enters at distance zero, hold that surface, which
+/// does not block it; they are also the dearest to walk, since the ray
+/// enters every one of them that overlaps its origin. Taken last, they
+/// are never walked by a ray that something farther off blocks. Counted
+/// on the shared shadow rays (toward a light in the rays' own octant, +x
+/// +y +z), the walk took 19% fewer instructions than nearest first
+/// (1110.1 -> 899.8 M, of which the re-cull left out 1110.1 -> 1103.8 M),
+/// and on the same origins toward a light in the opposite octant 9% fewer
+/// (857.5 -> 784.1 M); toward a light off to the side (-2.5, 1, 2), as
+/// many (905.3 against 905.7 M). Which lanes are blocked does not depend
+/// on the order.
+#[inline(always)]
+fn far_first<L: Leaf>(_: &L) -> bool {
+    L::ANY_HIT
 }
 
 /// What one step of a lane's walk on its own did.
@@ -482,7 +522,8 @@ impl Lane {
 /// One step of lane `i`'s walk on its own, where `lane` says: the node on
 /// top of its `stack`, tested with the one-ray node test over its eight
 /// children; its leaves visited, its inner children pushed far to near
-/// (so the nearest is walked first) and their nodes prefetched.
+/// (so the nearest is walked first; the other way round for an any-hit
+/// walk, `far_first`) and their nodes prefetched.
 ///
 /// With `DEFER_LEAVES`, the leaves are prefetched and left in
 /// `lane.leaves`, and visited by the lane's next step before it pops: the
@@ -545,7 +586,11 @@ fn lane_step<const DEFER_LEAVES: bool>(
         }
     }
     let inner = &mut inner[..k];
-    inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+    if far_first(leaf) {
+        inner.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    } else {
+        inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+    }
     stack.extend_from_slice(inner);
     Step::Walked
 }
@@ -717,6 +762,8 @@ impl<'a, A: Fn(TriangleHit) -> bool> AnyTriangle<'a, A> {
 }
 
 impl<A: Fn(TriangleHit) -> bool> Leaf for AnyTriangle<'_, A> {
+    const ANY_HIT: bool = true;
+
     #[inline(always)]
     fn prefetch(&self, prim: u32) {
         prefetch(&self.blas.triangles[prim as usize]);
@@ -1019,6 +1066,8 @@ impl<const DEFER: bool> AnyInstance<'_, DEFER> {
 }
 
 impl<const DEFER: bool> Leaf for AnyInstance<'_, DEFER> {
+    const ANY_HIT: bool = true;
+
     #[inline(always)]
     fn visit(&mut self, isa: impl Simd, p: u32, hit: u8, world: &mut Packet) -> u8 {
         let scene = self.scene;
