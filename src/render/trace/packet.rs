@@ -12,10 +12,11 @@
 //! the lanes as one interval of origins and inverse directions (Boulos et
 //! al. 2007), eight children at once, so that only the children it may
 //! enter are tested lane by lane. A child is visited with the lanes that
-//! hit it, by the leading lane's entry distance: nearest first for closest
-//! hits, and a stacked node is re-culled against each lane's current best
-//! on the way out; farthest first for any hits (see `far_first`), and a
-//! lane leaves the packet when its query is answered. Triangles, spheres,
+//! hit it: for closest hits nearest first by the leading lane's entry
+//! distance, and a stacked node is re-culled against each lane's current
+//! best on the way out; for any hits in the node's child order, as
+//! Embree's any-hit traversal takes them (see `any_hit`), and a lane
+//! leaves the packet when its query is answered. Triangles, spheres,
 //! quads and planes are tested eight lanes at a time with the one-ray
 //! tests' arithmetic per lane ([`intersect::triangle8`],
 //! [`intersect::sphere8`], [`intersect::quad8`], [`intersect::plane8`]),
@@ -297,9 +298,10 @@ trait Leaf {
 
     /// Whether the walk answers an any-hit query. Its lanes' `cull` then
     /// stays as it was set (only finished lanes leave), so a stacked node
-    /// needs no re-cull on the way out, and the walk takes the farthest
-    /// child first ([`far_first`]); a closest-hit walk takes the nearest
-    /// first, so that the hits it finds narrow the rest.
+    /// needs no re-cull on the way out, and the walk takes a node's
+    /// children in their order rather than by distance ([`any_hit`]); a
+    /// closest-hit walk takes the nearest first, so that the hits it finds
+    /// narrow the rest.
     const ANY_HIT: bool = false;
 
     /// Visits primitive slot `prim` (an index into the BVH's primitive
@@ -349,11 +351,11 @@ fn walk<const DEFER: bool>(
         lanes: active,
         t_near: [f32::NEG_INFINITY; LANES],
     });
-    let far = far_first(leaf);
+    let any = any_hit(leaf);
     while let Some(e) = stack.pop() {
         // A closest-hit lane may have found a hit nearer than the node
         // since it was pushed; an any-hit lane's `cull` has not changed.
-        let m = if far {
+        let m = if any {
             e.lanes & active
         } else {
             e.lanes & active & isa.le_mask(&e.t_near, &rays.cull)
@@ -433,18 +435,15 @@ fn walk<const DEFER: bool>(
             }
         }
         // Far to near (a stable insertion sort by distance, descending),
-        // so the nearest child is walked first; near to far for an
-        // any-hit walk, which takes the farthest first.
+        // so the nearest child is walked first (an any-hit walk leaves
+        // them as they are).
+        if any {
+            continue;
+        }
         let pushed = &mut stack[base..];
         for a in 1..n {
             let mut b = a;
-            while b > 0
-                && (if far {
-                    keys[b - 1] > keys[b]
-                } else {
-                    keys[b - 1] < keys[b]
-                })
-            {
+            while b > 0 && keys[b - 1] < keys[b] {
                 keys.swap(b - 1, b);
                 pushed.swap(b - 1, b);
                 b -= 1;
@@ -462,21 +461,30 @@ fn defer_max<L: Leaf>(_: &L) -> u32 {
     L::DEFER_MAX
 }
 
-/// Whether a walk for `leaf` takes a node's farthest child first:
-/// `L::ANY_HIT`. A shadow ray leaves a surface, and the boxes around its
-/// origin, which it enters at distance zero, hold that surface, which
-/// does not block it; they are also the dearest to walk, since the ray
-/// enters every one of them that overlaps its origin. Taken last, they
-/// are never walked by a ray that something farther off blocks. Counted
-/// on the shared shadow rays (toward a light in the rays' own octant, +x
-/// +y +z), the walk took 19% fewer instructions than nearest first
-/// (1110.1 -> 899.8 M, of which the re-cull left out 1110.1 -> 1103.8 M),
-/// and on the same origins toward a light in the opposite octant 9% fewer
-/// (857.5 -> 784.1 M); toward a light off to the side (-2.5, 1, 2), as
-/// many (905.3 against 905.7 M). Which lanes are blocked does not depend
-/// on the order.
+/// `L::ANY_HIT` of `leaf`'s type: whether the walk takes a node's
+/// children unsorted, the last child hit first (the order in which they
+/// come off the stack), as Embree's any-hit traversal
+/// (`traverseAnyHit`) does. Which lanes are blocked does not depend on
+/// the order, only the work does, and no one order wins everywhere.
+/// Counted with callgrind on the shared rays' any-hit walks, in millions
+/// of instructions (the two sets marked * are the shared shadow rays'
+/// origins toward other lights, at (-2, -3, -2.5) and (-2.5, 1, 2)):
+///
+/// | children taken | shadow | *opposite | *side | incoherent |
+/// |---|---|---|---|---|
+/// | nearest first (closest hit's order) | 1110.1 | 857.5 | 905.3 | 4066.0 |
+/// | farthest first | 899.8 | 784.1 | 905.7 | 4314.7 |
+/// | unsorted, last child first (kept) | 883.3 | 796.3 | 882.6 | 3909.1 |
+/// | unsorted, first child first | 1024.4 | 790.6 | 859.5 | 4100.3 |
+///
+/// (The other orders were scratch builds. Leaving out the re-cull alone
+/// gave 1103.8 M on the shadow rays.)
+/// A shadow ray leaves a surface, and the boxes around its origin, which
+/// it enters at distance zero, hold that surface, which does not block
+/// it, and are the dearest to walk: nearest first walks them before
+/// anything that could block the ray.
 #[inline(always)]
-fn far_first<L: Leaf>(_: &L) -> bool {
+fn any_hit<L: Leaf>(_: &L) -> bool {
     L::ANY_HIT
 }
 
@@ -522,8 +530,8 @@ impl Lane {
 /// One step of lane `i`'s walk on its own, where `lane` says: the node on
 /// top of its `stack`, tested with the one-ray node test over its eight
 /// children; its leaves visited, its inner children pushed far to near
-/// (so the nearest is walked first; the other way round for an any-hit
-/// walk, `far_first`) and their nodes prefetched.
+/// (so the nearest is walked first; in their order for an any-hit walk,
+/// [`any_hit`]) and their nodes prefetched.
 ///
 /// With `DEFER_LEAVES`, the leaves are prefetched and left in
 /// `lane.leaves`, and visited by the lane's next step before it pops: the
@@ -586,9 +594,7 @@ fn lane_step<const DEFER_LEAVES: bool>(
         }
     }
     let inner = &mut inner[..k];
-    if far_first(leaf) {
-        inner.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    } else {
+    if !any_hit(leaf) {
         inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
     }
     stack.extend_from_slice(inner);
