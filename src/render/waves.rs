@@ -435,36 +435,47 @@ impl<'a> Stages<'a> {
                     continue;
                 }
                 let rules = &self.rules;
-                let shadow = |q: ShadowQuery| {
-                    let batch = if q.area {
-                        &mut *area_shadows
-                    } else {
-                        &mut *shadows
-                    };
-                    batch.push(q.origin, q.dir, q.t_max, weight * q.contribution, pixel);
-                };
-                let spawn = |stats: &mut RenderStats, spawned, ray: Secondary| {
-                    let kind = match spawned {
-                        Spawned::Reflected => RayKind::Reflection,
-                        Spawned::Refracted | Spawned::Passed => RayKind::Refraction,
-                    };
-                    if let Some(weight) = rules.admit(&ray, depth as u32, weight, stats) {
-                        let path = Path {
-                            weight,
-                            pixel,
-                            depth: depth + 1,
-                            kind,
+                let o = Vec3A::new(ox[i], oy[i], oz[i]);
+                let d = Vec3A::new(dx[i], dy[i], dz[i]);
+                let lanes = together & (1 << j) != 0;
+                // The closures in argument position, where they can be
+                // marked to be inlined: a closure left out of line is
+                // built for the baseline CPU, whatever `isa` is (one
+                // unrelated change to the crate once left these out, and
+                // the classic scene took 14% more instructions).
+                let local = shade_hit::<PLAIN>(
+                    isa,
+                    scene,
+                    (&shaded, lanes, j),
+                    (o, d, hit),
+                    self.stats,
+                    area,
+                    #[inline(always)]
+                    |q: ShadowQuery| {
+                        let batch = if q.area {
+                            &mut *area_shadows
+                        } else {
+                            &mut *shadows
                         };
-                        next.push(ray.origin, ray.dir, f32::INFINITY, path);
-                    }
-                };
-                let local = if together & (1 << j) != 0 {
-                    shaded.hand_on(j, self.stats, shadow, spawn)
-                } else {
-                    let d = Vec3A::new(dx[i], dy[i], dz[i]);
-                    let s = surface(scene, Vec3A::new(ox[i], oy[i], oz[i]), d, hit);
-                    shade::<PLAIN>(isa, scene, d, &s, self.stats, area, shadow, spawn)
-                };
+                        batch.push(q.origin, q.dir, q.t_max, weight * q.contribution, pixel);
+                    },
+                    #[inline(always)]
+                    |stats: &mut RenderStats, spawned, ray: Secondary| {
+                        let kind = match spawned {
+                            Spawned::Reflected => RayKind::Reflection,
+                            Spawned::Refracted | Spawned::Passed => RayKind::Refraction,
+                        };
+                        if let Some(weight) = rules.admit(&ray, depth as u32, weight, stats) {
+                            let path = Path {
+                                weight,
+                                pixel,
+                                depth: depth + 1,
+                                kind,
+                            };
+                            next.push(ray.origin, ray.dir, f32::INFINITY, path);
+                        }
+                    },
+                );
                 self.out[pixel as usize] += weight * local;
             }
         }
@@ -522,6 +533,31 @@ impl<'a> Stages<'a> {
             }
         }
         blocked
+    }
+}
+
+/// One hit of a shading group, shaded: lane `j` of `shaded` handed on
+/// where `lanes` says the group's lanes shaded it ([`Shaded8::hand_on`]),
+/// or else the hit of ray `o + t d` reconstructed and shaded on its own
+/// ([`shade`]); `shadow` and `spawn` take its shadow queries and
+/// secondary rays.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shade_hit<const PLAIN: bool>(
+    isa: impl Simd,
+    scene: &RenderScene,
+    (shaded, lanes, j): (&Shaded8, bool, usize),
+    (o, d, hit): (Vec3A, Vec3A, &Hit),
+    stats: &mut RenderStats,
+    area: &mut AreaScratch,
+    shadow: impl FnMut(ShadowQuery),
+    spawn: impl FnMut(&mut RenderStats, Spawned, Secondary),
+) -> Vec3 {
+    if lanes {
+        shaded.hand_on(j, stats, shadow, spawn)
+    } else {
+        let s = surface(scene, o, d, hit);
+        shade::<PLAIN>(isa, scene, d, &s, stats, area, shadow, spawn)
     }
 }
 
