@@ -593,9 +593,20 @@ fn lane_step<const DEFER_LEAVES: bool>(
             k += 1;
         }
     }
+    // Far to near, as `walk` puts a packet's children: a stable insertion
+    // sort by distance, descending (a hit child's entry distance is never
+    // NaN). `sort_unstable_by` with `total_cmp` took 4.4% more of the
+    // shared incoherent rays' closest-hit instructions (5108.6 against
+    // 4884.6 M).
     let inner = &mut inner[..k];
     if !any_hit(leaf) {
-        inner.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+        for a in 1..k {
+            let mut b = a;
+            while b > 0 && inner[b - 1].0 < inner[b].0 {
+                inner.swap(b - 1, b);
+                b -= 1;
+            }
+        }
     }
     stack.extend_from_slice(inner);
     Step::Walked
