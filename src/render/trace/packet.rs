@@ -352,6 +352,9 @@ fn walk<const DEFER: bool>(
         t_near: [f32::NEG_INFINITY; LANES],
     });
     let any = any_hit(leaf);
+    // An any-hit walk's culls never change: their widest is taken once
+    // (the shared shadow rays' walk 883.3 -> 858.2 M instructions).
+    let any_far = widest(&rays.cull);
     while let Some(e) = stack.pop() {
         // A closest-hit lane may have found a hit nearer than the node
         // since it was pushed; an any-hit lane's `cull` has not changed.
@@ -390,7 +393,7 @@ fn walk<const DEFER: bool>(
         let occupied = node.occupied();
         let rows = node.oriented_rows(&rays.negative);
         let candidates = if rays.uniform && occupied.count_ones() >= INTERVAL_MIN_CHILDREN {
-            let far = widest(&rays.cull);
+            let far = if any { any_far } else { widest(&rays.cull) };
             children_hit_interval(isa, &rows, rays.interval(), far) & occupied
         } else {
             occupied
