@@ -49,6 +49,10 @@ pub trait Simd: Copy {
     /// `x.floor() as i64`, for every `x` (NaN 0, saturated past the `i64`
     /// range).
     fn floor_i64(self, x: f64) -> i64;
+
+    /// The least and the greatest of the lanes of `x` in `lanes` (at least
+    /// one, none of them NaN); of a zero and a negative zero, either.
+    fn range(self, x: &[f32; 8], lanes: u8) -> (f32, f32);
 }
 
 /// The baseline instruction set: SSE2 on x86-64 (four lanes per mask
@@ -114,6 +118,17 @@ impl Simd for Baseline {
     fn floor_i64(self, x: f64) -> i64 {
         crate::geom::float::floor_i64(x)
     }
+
+    #[inline(always)]
+    fn range(self, x: &[f32; 8], lanes: u8) -> (f32, f32) {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for (i, &x) in x.iter().enumerate() {
+            if lanes & (1 << i) != 0 {
+                (lo, hi) = (lo.min(x), hi.max(x));
+            }
+        }
+        (lo, hi)
+    }
 }
 
 /// AVX2 with FMA: eight lanes per mask instruction. A value of this type
@@ -172,6 +187,35 @@ impl Simd for Avx2 {
     #[inline(always)]
     fn floor_i64(self, x: f64) -> i64 {
         x.floor() as i64
+    }
+
+    /// The other lanes made +inf (-inf) by one blend, and then a tree of
+    /// three minima (maxima): 20 instructions, where the loop over the
+    /// lanes takes about 100.
+    #[inline(always)]
+    fn range(self, x: &[f32; 8], lanes: u8) -> (f32, f32) {
+        use std::arch::x86_64::{
+            _mm_cvtss_f32, _mm_max_ps, _mm_min_ps, _mm_movehl_ps, _mm_shuffle_ps, _mm256_and_si256,
+            _mm256_blendv_ps, _mm256_castps256_ps128, _mm256_castsi256_ps, _mm256_cmpeq_epi32,
+            _mm256_extractf128_ps, _mm256_loadu_ps, _mm256_set1_epi32, _mm256_set1_ps,
+            _mm256_setr_epi32, _mm256_setzero_si256,
+        };
+        // SAFETY: as in `le_mask`; the load reads one eight-float array.
+        unsafe {
+            let v = _mm256_loadu_ps(x.as_ptr());
+            let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+            let lane = _mm256_and_si256(_mm256_set1_epi32(lanes as i32), bit);
+            let off = _mm256_castsi256_ps(_mm256_cmpeq_epi32(lane, _mm256_setzero_si256()));
+            let lo8 = _mm256_blendv_ps(v, _mm256_set1_ps(f32::INFINITY), off);
+            let hi8 = _mm256_blendv_ps(v, _mm256_set1_ps(f32::NEG_INFINITY), off);
+            let lo4 = _mm_min_ps(_mm256_castps256_ps128(lo8), _mm256_extractf128_ps::<1>(lo8));
+            let hi4 = _mm_max_ps(_mm256_castps256_ps128(hi8), _mm256_extractf128_ps::<1>(hi8));
+            let lo2 = _mm_min_ps(lo4, _mm_movehl_ps(lo4, lo4));
+            let hi2 = _mm_max_ps(hi4, _mm_movehl_ps(hi4, hi4));
+            let lo1 = _mm_min_ps(lo2, _mm_shuffle_ps::<0b01>(lo2, lo2));
+            let hi1 = _mm_max_ps(hi2, _mm_shuffle_ps::<0b01>(hi2, hi2));
+            (_mm_cvtss_f32(lo1), _mm_cvtss_f32(hi1))
+        }
     }
 }
 
@@ -239,6 +283,62 @@ mod tests {
             if let Some(avx2) = avx2 {
                 assert_eq!(avx2.le_mask(&a, &b), le, "case {case}: {a:?} <= {b:?}");
                 assert_eq!(avx2.sign_mask(&v), sign, "case {case}: {v:?}");
+            }
+        }
+    }
+
+    /// Every instruction set's `range` against the least and greatest of
+    /// the lanes by their definition, for every mask and on random finite
+    /// values, infinities, signed zeros, subnormals and ties (a zero and a
+    /// negative zero compare equal, and either may be taken).
+    #[test]
+    fn ranges_are_the_definition_in_every_instruction_set() {
+        const SPECIAL: [f32; 9] = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MIN_POSITIVE / 2.0,
+            f32::MAX,
+            f32::MIN,
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        #[cfg(target_arch = "x86_64")]
+        let avx2 = Avx2::detect();
+        for case in 0..20_000 {
+            let mut x = [0.0f32; 8];
+            for v in &mut x {
+                let r = next();
+                *v = match case % 3 {
+                    0 => (r as u32 as f32 - 2e9) * 1e-3,
+                    1 => SPECIAL[r as usize % SPECIAL.len()],
+                    _ => [2.5, -2.5][r as usize % 2],
+                };
+            }
+            let lanes = (next() as u8).max(1);
+            let on = (0..8).filter(|i| lanes & (1 << i) != 0).map(|i| x[i]);
+            let lo = on.clone().fold(f32::INFINITY, f32::min);
+            let hi = on.fold(f32::NEG_INFINITY, f32::max);
+            assert_eq!(
+                Baseline.range(&x, lanes),
+                (lo, hi),
+                "case {case}: {x:?} {lanes:#b}"
+            );
+            #[cfg(target_arch = "x86_64")]
+            if let Some(avx2) = avx2 {
+                assert_eq!(
+                    avx2.range(&x, lanes),
+                    (lo, hi),
+                    "case {case}: {x:?} {lanes:#b}"
+                );
             }
         }
     }

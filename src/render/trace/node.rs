@@ -264,25 +264,20 @@ impl RayInterval {
     /// inverse directions `inv`, `inv` having one sign per axis over them
     /// (where `negative` says).
     #[inline(always)]
-    pub fn new(o: &[F8; 3], inv: &[F8; 3], lanes: u8, negative: [bool; 3]) -> Self {
-        let mut o_lo = [f32::INFINITY; 3];
-        let mut o_hi = [f32::NEG_INFINITY; 3];
+    pub fn new(isa: impl Simd, o: &[F8; 3], inv: &[F8; 3], lanes: u8, negative: [bool; 3]) -> Self {
+        let mut o_lo = [0.0; 3];
+        let mut o_hi = [0.0; 3];
         let mut r = Self {
             negative,
-            inv_lo: [f32::INFINITY; 3],
-            inv_hi: [f32::NEG_INFINITY; 3],
             ..Self::default()
         };
-        let mut m = lanes;
-        while m != 0 {
-            let i = m.trailing_zeros() as usize;
-            m &= m - 1;
-            for a in 0..3 {
-                o_lo[a] = o_lo[a].min(o[a][i]);
-                o_hi[a] = o_hi[a].max(o[a][i]);
-                r.inv_lo[a] = r.inv_lo[a].min(inv[a][i]);
-                r.inv_hi[a] = r.inv_hi[a].max(inv[a][i]);
-            }
+        // `o` and `inv` are never NaN in a lane. Of a zero origin and a
+        // negative zero, `range` may take either: no bound below depends
+        // on the sign of a zero `o_enter` or `o_leave` (`p - o` compares
+        // with zero, and is multiplied, the same either way).
+        for a in 0..3 {
+            (o_lo[a], o_hi[a]) = isa.range(&o[a], lanes);
+            (r.inv_lo[a], r.inv_hi[a]) = isa.range(&inv[a], lanes);
         }
         for a in 0..3 {
             (r.o_enter[a], r.o_leave[a]) = if negative[a] {
@@ -689,7 +684,7 @@ mod tests {
                     negative[a] = inv[a][0] < 0.0;
                     assert!(inv[a].iter().all(|&v| (v < 0.0) == negative[a]));
                 }
-                let interval = RayInterval::new(&o, &inv, 0xff, negative);
+                let interval = RayInterval::new(Baseline, &o, &inv, 0xff, negative);
                 let t_all = t_max.iter().fold(0.0f32, |a, &b| a.max(b));
                 for node in &wide.nodes {
                     let rows = node.oriented_rows(&negative);

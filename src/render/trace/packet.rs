@@ -153,12 +153,13 @@ impl Packet {
 
     /// The lanes `orient` saw as an interval (they share an octant).
     #[inline(always)]
-    fn interval(&mut self) -> &RayInterval {
+    fn interval(&mut self, isa: impl Simd) -> &RayInterval {
         // Not `get_or_insert_with`: its closure was left out of line, and
         // so built for the baseline CPU.
         match &mut self.interval {
             Some(interval) => interval,
             empty => empty.insert(RayInterval::new(
+                isa,
                 &self.r.o,
                 &self.inv,
                 self.oriented,
@@ -394,7 +395,7 @@ fn walk<const DEFER: bool>(
         let rows = node.oriented_rows(&rays.negative);
         let candidates = if rays.uniform && occupied.count_ones() >= INTERVAL_MIN_CHILDREN {
             let far = if any { any_far } else { widest(&rays.cull) };
-            children_hit_interval(isa, &rows, rays.interval(), far) & occupied
+            children_hit_interval(isa, &rows, rays.interval(isa), far) & occupied
         } else {
             occupied
         };
