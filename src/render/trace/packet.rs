@@ -334,6 +334,25 @@ fn walk<const DEFER: bool>(
     if bvh.nodes.is_empty() {
         return;
     }
+    if bvh.nodes.len() == 1 {
+        // A tree of one node (a TLAS over a few instances, a small mesh):
+        // its children, all leaves, are tested against the lanes and
+        // visited in order, with no stack, no interval and no lane walked
+        // alone.
+        let node = &bvh.nodes[0];
+        let rows = node.oriented_rows(&rays.negative);
+        for c in lanes(node.occupied()) {
+            let mut t_near = [0.0f32; LANES];
+            let hit = child_lanes(isa, node, &rows, c, rays, &mut t_near) & active;
+            if hit != 0 {
+                active = visit_leaf(isa, node, c, hit, active, rays, leaf);
+                if active == 0 {
+                    return;
+                }
+            }
+        }
+        return;
+    }
     let Stack {
         packet: stack,
         lane: lane_stack,
@@ -415,14 +434,7 @@ fn walk<const DEFER: bool>(
                 continue;
             }
             if node.is_leaf(c) {
-                let (first, count) = node.child_primitives(c);
-                for p in first..first + count {
-                    let reach = hit & active;
-                    if reach == 0 {
-                        break;
-                    }
-                    active &= !leaf.visit(isa, p, reach, rays);
-                }
+                active = visit_leaf(isa, node, c, hit, active, rays, leaf);
                 if active == 0 {
                     return;
                 }
@@ -457,6 +469,29 @@ fn walk<const DEFER: bool>(
     if DEFER && alone & active != 0 {
         walk_lanes(isa, bvh, rays, alone & active, lane_stacks, leaf);
     }
+}
+
+/// Visits the primitives of leaf child `c` of `node` with the lanes of
+/// `hit` that are still `active`; returns the lanes left active.
+#[inline(always)]
+fn visit_leaf(
+    isa: impl Simd,
+    node: &Node8,
+    c: usize,
+    hit: u8,
+    mut active: u8,
+    rays: &mut Packet,
+    leaf: &mut impl Leaf,
+) -> u8 {
+    let (first, count) = node.child_primitives(c);
+    for p in first..first + count {
+        let reach = hit & active;
+        if reach == 0 {
+            break;
+        }
+        active &= !leaf.visit(isa, p, reach, rays);
+    }
+    active
 }
 
 /// `L::DEFER_MAX` of `leaf`'s type.
