@@ -22,7 +22,9 @@
 //! [`intersect::sphere8`], [`intersect::quad8`], [`intersect::plane8`]),
 //! and a packet enters an instance placed by a translation eight lanes at
 //! once ([`RayTransform::ray8`]), so a lane's hits are the single-ray
-//! kernel's hits, bit for bit.
+//! kernel's hits, bit for bit. A tree of one node (a TLAS over a few
+//! instances, a small mesh) is not walked: its leaf children are tested
+//! against the lanes and visited in order.
 //!
 //! [`RayTransform::ray8`]: crate::geom::offset::RayTransform::ray8
 //!
