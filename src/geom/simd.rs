@@ -223,6 +223,32 @@ impl Simd for Avx2 {
 mod tests {
     use super::*;
 
+    /// The values where a comparison is easy to get wrong.
+    const SPECIAL: [f32; 12] = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.0,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NAN,
+        -f32::NAN,
+        f32::MIN_POSITIVE / 2.0,
+        f32::MAX,
+        f32::MIN,
+        1.0 + f32::EPSILON,
+    ];
+
+    /// A xorshift stream of 64-bit words from `seed` (not zero).
+    fn xorshift(mut state: u64) -> impl FnMut() -> u64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
+
     /// The masks by their definitions, lane by lane.
     fn le_reference(a: &[f32; 8], b: &[f32; 8]) -> u8 {
         (0..8).fold(0, |m, i| m | (((a[i] <= b[i]) as u8) << i))
@@ -238,28 +264,8 @@ mod tests {
     /// subnormals and ties.
     #[test]
     fn masks_are_the_definitions_in_every_instruction_set() {
-        const SPECIAL: [f32; 12] = [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::NAN,
-            -f32::NAN,
-            f32::MIN_POSITIVE / 2.0,
-            f32::MAX,
-            f32::MIN,
-            1.0 + f32::EPSILON,
-        ];
         let signalling = f32::from_bits(0x7f80_0001);
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         #[cfg(target_arch = "x86_64")]
         let avx2 = Avx2::detect();
         for case in 0..20_000 {
@@ -293,24 +299,8 @@ mod tests {
     /// negative zero compare equal, and either may be taken).
     #[test]
     fn ranges_are_the_definition_in_every_instruction_set() {
-        const SPECIAL: [f32; 9] = [
-            0.0,
-            -0.0,
-            1.0,
-            -1.0,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            f32::MIN_POSITIVE / 2.0,
-            f32::MAX,
-            f32::MIN,
-        ];
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let special: Vec<f32> = SPECIAL.into_iter().filter(|x| !x.is_nan()).collect();
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
         #[cfg(target_arch = "x86_64")]
         let avx2 = Avx2::detect();
         for case in 0..20_000 {
@@ -319,7 +309,7 @@ mod tests {
                 let r = next();
                 *v = match case % 3 {
                     0 => (r as u32 as f32 - 2e9) * 1e-3,
-                    1 => SPECIAL[r as usize % SPECIAL.len()],
+                    1 => special[r as usize % special.len()],
                     _ => [2.5, -2.5][r as usize % 2],
                 };
             }
