@@ -190,8 +190,9 @@ impl Simd for Avx2 {
     }
 
     /// The other lanes made +inf (-inf) by one blend, and then a tree of
-    /// three minima (maxima): 20 instructions, where the loop over the
-    /// lanes takes about 100.
+    /// three minima (maxima): about 20 instructions for both ends, where
+    /// the loop over the lanes took about 50 (300 for a packet's interval,
+    /// its six ranges).
     #[inline(always)]
     fn range(self, x: &[f32; 8], lanes: u8) -> (f32, f32) {
         use std::arch::x86_64::{
