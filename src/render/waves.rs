@@ -146,18 +146,39 @@ impl<I: Iterator<Item = (f32, f32, u32)>> SampleSource for Samples<I> {
     }
 }
 
+/// The pixels a tile's camera rays are taken in, as blocks of this many
+/// pixels across and down, for a `k x k` grid: eight samples each, so
+/// that each full packet's rays are the samples of a compact patch of the
+/// film. At one sample a pixel that is 4 x 2 pixels, not 8 x 1 along a
+/// row; with more, the samples of one or two pixels, in rows (1 x 1: the
+/// tile row by row).
+fn pixel_block(k: u32) -> (u32, u32) {
+    if k == 1 { (4, 2) } else { (1, 1) }
+}
+
 /// A tile's samples on the regular k x k sub-pixel grid, pixel by pixel in
-/// rows, each pixel's row by row: [`camera::sample_position`]'s points,
-/// counted out directly (with `1 / k` once) rather than through nested
-/// iterators. What a row of a pixel's samples shares (the pixel's `x` as a
-/// float, the row's `fy`, the slot) is worked out once a row, by the same
-/// operations as [`camera::grid_position`]'s, so to the same bits: worked out
-/// for every sample, it was 0.9% of the classic scene's instructions (320x180,
-/// 9 spp, 1 thread: 649.1 M in all, against 643.3 M).
+/// [`pixel_block`]s (the blocks row by row, a block's pixels row by row,
+/// cut at the tile's edges), each pixel's samples row by row:
+/// [`camera::sample_position`]'s points, counted out directly (with
+/// `1 / k` once) rather than through nested iterators. What a row of a
+/// pixel's samples shares (the pixel's `x` as a float, the row's `fy`,
+/// the slot) is worked out once a row, by the same operations as
+/// [`camera::grid_position`]'s, so to the same bits: worked out for every
+/// sample, it was 0.9% of the classic scene's instructions (320x180, 9 spp,
+/// 1 thread: 649.1 M in all, against 643.3 M). A pixel's samples come in
+/// the same order whatever the blocks, and each pixel sums only its own,
+/// so the order of the pixels changes no pixel's bits.
 struct Grid {
     tile: Tile,
     k: u32,
     inv_k: f32,
+    /// The block's size, and the corner and far ends (cut at the tile's
+    /// edges) of the current one.
+    block: (u32, u32),
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
     /// The next sample: pixel `(x, y)` of the tile, sub-sample `(a, b)`.
     x: u32,
     y: u32,
@@ -171,10 +192,16 @@ struct Grid {
 
 impl Grid {
     fn new(tile: Tile, k: u32) -> Self {
+        let block = pixel_block(k);
         let mut grid = Self {
             tile,
             k,
             inv_k: 1.0 / k as f32,
+            block,
+            x0: 0,
+            y0: 0,
+            x1: block.0.min(tile.width),
+            y1: block.1.min(tile.height),
             x: 0,
             // An empty tile or grid has no samples.
             y: if tile.width == 0 || k == 0 {
@@ -200,6 +227,31 @@ impl Grid {
         self.fy = camera::grid_coordinate((tile.y0 + self.y) as f32, self.b, inv_k);
         self.slot = self.y * tile.width + self.x;
     }
+
+    /// Moves on to the next pixel: along the block's row, then down the
+    /// block, then to the next block (past the last, `y` is the tile's
+    /// height).
+    #[inline(always)]
+    fn next_pixel(&mut self) {
+        self.x += 1;
+        if self.x < self.x1 {
+            return;
+        }
+        self.x = self.x0;
+        self.y += 1;
+        if self.y < self.y1 {
+            return;
+        }
+        let (tile, (w, h)) = (self.tile, self.block);
+        self.x0 += w;
+        if self.x0 >= tile.width {
+            self.x0 = 0;
+            self.y0 += h;
+        }
+        (self.x, self.y) = (self.x0, self.y0);
+        self.x1 = (self.x0 + w).min(tile.width);
+        self.y1 = (self.y0 + h).min(tile.height);
+    }
 }
 
 impl SampleSource for Grid {
@@ -218,11 +270,7 @@ impl SampleSource for Grid {
                 self.b += 1;
                 if self.b == k {
                     self.b = 0;
-                    self.x += 1;
-                    if self.x == tile.width {
-                        self.x = 0;
-                        self.y += 1;
-                    }
+                    self.next_pixel();
                 }
                 self.row();
             }
@@ -630,8 +678,10 @@ mod tests {
     }
 
     /// The grid gives `camera::sample_position`'s points, bit for bit, in
-    /// the order of the nested loops (rows of pixels, each pixel's grid row
-    /// by row), with each sample's slot in the tile.
+    /// the order of the nested loops (blocks of pixels, 4 x 2 at one sample
+    /// a pixel and single pixels otherwise, in rows cut at the tile's
+    /// edges; a block's pixels in rows; each pixel's grid row by row), with
+    /// each sample's slot in the tile.
     #[test]
     fn grid_is_the_nested_loops_of_sample_positions() {
         let tiles = [
@@ -646,6 +696,12 @@ mod tests {
                 y0: 1021,
                 width: 16,
                 height: 16,
+            },
+            Tile {
+                x0: 8,
+                y0: 2,
+                width: 7,
+                height: 5,
             },
             Tile {
                 x0: 3,
@@ -668,9 +724,14 @@ mod tests {
         ];
         for tile in tiles {
             for k in 0..=4 {
+                let (bw, bh) = if k == 1 { (4, 2) } else { (1, 1) };
                 let mut want = Vec::new();
-                for y in 0..tile.height {
-                    for x in 0..tile.width {
+                for (by, bx) in (0..tile.height.div_ceil(bh))
+                    .flat_map(|by| (0..tile.width.div_ceil(bw)).map(move |bx| (by, bx)))
+                {
+                    let rows = by * bh..((by + 1) * bh).min(tile.height);
+                    let columns = bx * bw..((bx + 1) * bw).min(tile.width);
+                    for (y, x) in rows.flat_map(|y| columns.clone().map(move |x| (y, x))) {
                         for ab in 0..k * k {
                             let (fx, fy) = camera::sample_position(
                                 tile.x0 + x,
