@@ -63,6 +63,11 @@ pub struct Node8 {
     /// The child slots that are not empty (`child_meta` not zero), as a
     /// bit mask: found once here rather than at every visit.
     occupied: u8,
+    /// Per inner child, its node's offset from `child_base_idx` (the
+    /// inner children before it in the CWBVH's slot order), decoded once
+    /// here from `imask` and its slot rather than at every push; zero for
+    /// a leaf or an empty slot. In what was the node's padding.
+    child_offset: [u8; 8],
 }
 
 // `prefetch` asks for four cache lines: a node, 32-byte aligned, spans
@@ -90,6 +95,13 @@ impl Node8 {
             imask: node.imask,
             child_meta: node.child_meta,
             occupied: (0..8).fold(0, |m, c| m | (u8::from(!node.is_child_empty(c)) << c)),
+            child_offset: std::array::from_fn(|c| {
+                if node.is_leaf(c) {
+                    0
+                } else {
+                    (node.child_node_index(c) - node.child_base_idx) as u8
+                }
+            }),
             ..Self::default()
         };
         for a in 0..3 {
@@ -139,8 +151,7 @@ impl Node8 {
     /// Inner child `c`'s node index.
     #[inline(always)]
     pub fn child_node_index(&self, c: usize) -> u32 {
-        let slot = (self.child_meta[c] & 0b11111) as u32 - 24;
-        self.child_base_idx + (self.imask as u32 & !(u32::MAX << slot)).count_ones()
+        self.child_base_idx + self.child_offset[c] as u32
     }
 
     /// The hit mask obvhs' `traverse!` expects for the children in
