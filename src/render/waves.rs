@@ -147,13 +147,15 @@ impl<I: Iterator<Item = (f32, f32, u32)>> SampleSource for Samples<I> {
 }
 
 /// The pixels a tile's camera rays are taken in, as blocks of this many
-/// pixels across and down, for a `k x k` grid: eight samples each, so
-/// that each full packet's rays are the samples of a compact patch of the
-/// film. At one sample a pixel that is 4 x 2 pixels, not 8 x 1 along a
-/// row; with more, the samples of one or two pixels, in rows (1 x 1: the
-/// tile row by row).
-fn pixel_block(k: u32) -> (u32, u32) {
-    if k == 1 { (4, 2) } else { (1, 1) }
+/// pixels across and down, for a `k x k` grid on a tile `width` pixels
+/// wide: so that each full packet's eight rays are the samples of a
+/// compact patch of the film. At one sample a pixel, 4 x 2 pixels rather
+/// than 8 x 1 along a row; with more, a pixel's samples fill its packets,
+/// and the tile is taken row by row (a block is a row: each pixel then
+/// costs the grid one step, as before there were blocks, where blocks of
+/// one pixel had cost the classic scene 0.4% more instructions).
+fn pixel_block(k: u32, width: u32) -> (u32, u32) {
+    if k == 1 { (4, 2) } else { (width, 1) }
 }
 
 /// A tile's samples on the regular k x k sub-pixel grid, pixel by pixel in
@@ -192,7 +194,7 @@ struct Grid {
 
 impl Grid {
     fn new(tile: Tile, k: u32) -> Self {
-        let block = pixel_block(k);
+        let block = pixel_block(k, tile.width);
         let mut grid = Self {
             tile,
             k,
