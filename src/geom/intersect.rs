@@ -549,6 +549,10 @@ pub fn triangle8(
     for i in 0..8 {
         let (e0, e1, e2) = (e[0][i], e[1][i], e[2][i]);
         let exact_zero = exact_zero[i];
+        // Outside where not live. A lane with an edge function of exactly
+        // zero is live whether or not it is outside: it goes the slow way
+        // (`slow` below) and is never a fast hit, so `outside` does not
+        // matter there.
         let outside = live[i] == 0;
         let det = e0 + e1 + e2;
         let degenerate = !(det.abs() > 0.0) || !(det.abs() < f32::INFINITY);
