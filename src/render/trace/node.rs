@@ -254,9 +254,6 @@ impl Node8 {
 /// interval against eight children at once, as one ray is tested.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RayInterval {
-    /// Per axis, whether the lanes' `inv` are negative (the high plane is
-    /// where they enter).
-    pub negative: [bool; 3],
     /// Per axis, the end of the origins' range that gives the least entry
     /// distances (the greatest origin where `inv` is positive, the least
     /// where it is negative), and the end that gives the greatest exit
@@ -278,10 +275,7 @@ impl RayInterval {
     pub fn new(isa: impl Simd, o: &[F8; 3], inv: &[F8; 3], lanes: u8, negative: [bool; 3]) -> Self {
         let mut o_lo = [0.0; 3];
         let mut o_hi = [0.0; 3];
-        let mut r = Self {
-            negative,
-            ..Self::default()
-        };
+        let mut r = Self::default();
         // `o` and `inv` are never NaN in a lane. Of a zero origin and a
         // negative zero, `range` may take either: no bound below depends
         // on the sign of a zero `o_enter` or `o_leave` (`p - o` compares

@@ -452,21 +452,12 @@ fn walk<const DEFER: bool>(
                 n += 1;
             }
         }
-        // Far to near (a stable insertion sort by distance, descending),
-        // so the nearest child is walked first (an any-hit walk leaves
-        // them as they are).
+        // Far to near, so that the nearest child is walked first (an
+        // any-hit walk leaves them as they are).
         if any {
             continue;
         }
-        let pushed = &mut stack[base..];
-        for a in 1..n {
-            let mut b = a;
-            while b > 0 && keys[b - 1] < keys[b] {
-                keys.swap(b - 1, b);
-                pushed.swap(b - 1, b);
-                b -= 1;
-            }
-        }
+        far_to_near(&mut keys[..n], &mut stack[base..]);
     }
     if DEFER && alone & active != 0 {
         walk_lanes(isa, bvh, rays, alone & active, lane_stacks, leaf);
@@ -609,7 +600,7 @@ fn lane_step<const DEFER_LEAVES: bool>(
     let node = &bvh.nodes[n as usize];
     ray.t_max = rays.cull[i];
     let (hit, t_near) = node.children_entered(isa, ray);
-    let mut inner = [(0.0f32, 0u32); 8];
+    let (mut keys, mut inner) = ([0.0f32; 8], [0u32; 8]);
     let mut k = 0;
     for c in lanes(hit) {
         if node.is_leaf(c) {
@@ -630,27 +621,34 @@ fn lane_step<const DEFER_LEAVES: bool>(
         } else {
             let child = node.child_node_index(c);
             prefetch(&bvh.nodes[child as usize]);
-            inner[k] = (t_near[c], child);
+            (keys[k], inner[k]) = (t_near[c], child);
             k += 1;
         }
     }
-    // Far to near, as `walk` puts a packet's children: a stable insertion
-    // sort by distance, descending (a hit child's entry distance is never
-    // NaN). `sort_unstable_by` with `total_cmp` took 4.4% more of the
-    // shared incoherent rays' closest-hit instructions (5108.6 against
-    // 4884.6 M).
-    let inner = &mut inner[..k];
+    // Far to near, as `walk` puts a packet's children.
     if !any_hit(leaf) {
-        for a in 1..k {
-            let mut b = a;
-            while b > 0 && inner[b - 1].0 < inner[b].0 {
-                inner.swap(b - 1, b);
-                b -= 1;
-            }
+        far_to_near(&mut keys[..k], &mut inner[..k]);
+    }
+    stack.extend(keys[..k].iter().copied().zip(inner[..k].iter().copied()));
+    Step::Walked
+}
+
+/// Puts `items` in descending order of their `keys` (the children a walk
+/// pushes, by entry distance, so that the nearest is popped first): a
+/// stable insertion sort of both at once, which for at most eight keys
+/// (never NaN: a hit child's entry distance) beats the library's sorts:
+/// `sort_unstable_by` with `total_cmp` took 4.4% more of the shared
+/// incoherent rays' closest-hit instructions (5108.6 against 4884.6 M).
+#[inline(always)]
+fn far_to_near<T>(keys: &mut [f32], items: &mut [T]) {
+    for a in 1..keys.len() {
+        let mut b = a;
+        while b > 0 && keys[b - 1] < keys[b] {
+            keys.swap(b - 1, b);
+            items.swap(b - 1, b);
+            b -= 1;
         }
     }
-    stack.extend_from_slice(inner);
-    Step::Walked
 }
 
 /// Walks the subtree at `root` with lane `i` alone, as [`walk`] walks it
