@@ -646,6 +646,7 @@ fn lane_step<const DEFER_LEAVES: bool>(
 /// incoherent rays' closest-hit instructions (5108.6 against 4884.6 M).
 #[inline(always)]
 fn far_to_near<T>(keys: &mut [f32], items: &mut [T]) {
+    debug_assert_eq!(keys.len(), items.len(), "a key for each item");
     for a in 1..keys.len() {
         let mut b = a;
         while b > 0 && keys[b - 1] < keys[b] {
