@@ -340,11 +340,12 @@ fn bench_rays(args: BenchRaysArgs) -> Result<(), Error> {
         )
     });
     stdout(&format!(
-        "mesh {}: {} triangles; BVH build {:.1} ms{warm} ({threads} threads, {})\n{query}: {} rays, {} hits, {:.2} Mrays/s\n",
+        "mesh {}: {} triangles; BVH build {:.1} ms{warm} ({threads} threads, {}, {} kernels)\n{query}: {} rays, {} hits, {:.2} Mrays/s\n",
         args.mesh.display(),
         r.triangles,
         ms(r.builds[0]),
         scene.settings.bvh_quality.name(),
+        wavetrace::geom::simd::Level::active().name(),
         r.rays,
         r.hits,
         r.mrays_per_second()

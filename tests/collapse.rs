@@ -2,7 +2,7 @@
 //! `bvh2_to_cwbvh`, its arbiter: the same compressed wide BVH, node for
 //! node and primitive for primitive, on random soups at every scale,
 //! degenerate meshes, every build preset, real glTF meshes, and 1, 2 and 3
-//! worker threads, in the build for AVX2 and FMA and in the baseline build.
+//! worker threads, in the build of every instruction-set level the CPU runs.
 
 mod common;
 
@@ -13,9 +13,10 @@ use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::triangle::Triangle;
+use wavetrace::geom::simd::Level;
 use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::mesh_triangles;
-use wavetrace::systems::collapse::{build_bvh2, build_bvh8_from_tris, collapse, collapse_baseline};
+use wavetrace::systems::collapse::{build_bvh2, build_bvh8_from_tris, collapse, collapse_at};
 
 fn assert_same(what: &str, got: &CwBvh, want: &CwBvh) {
     assert_eq!(got.nodes.len(), want.nodes.len(), "{what}: node count");
@@ -37,7 +38,7 @@ fn assert_same(what: &str, got: &CwBvh, want: &CwBvh) {
 
 /// The collapse of `tris`' binary BVH (built with `p`) equals obvhs' for
 /// every leaf size and thread count, in the build the CPU runs and in the
-/// baseline build.
+/// build of every level below it.
 fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
     let b = build_bvh2(tris, p);
     for leaf in 1..=3 {
@@ -50,8 +51,10 @@ fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
                 &want,
             );
         }
-        let got = on_threads(2, || collapse_baseline(&b, leaf));
-        assert_same(&format!("{what}, {leaf} per leaf, baseline"), &got, &want);
+        for level in Level::ALL.into_iter().filter(|&l| l < Level::active()) {
+            let got = on_threads(2, || collapse_at(level, &b, leaf));
+            assert_same(&format!("{what}, {leaf} per leaf, {level:?}"), &got, &want);
+        }
     }
 }
 

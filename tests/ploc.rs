@@ -2,7 +2,7 @@
 //! arbiter: the same binary tree, node for node, on random soups at every
 //! scale, every preset's search distance and code width, meshes whose
 //! primitives share Morton codes, real glTF meshes, and 1, 2 and 3 worker
-//! threads, in the build for AVX2 and FMA and in the baseline build.
+//! threads, in the build of every instruction-set level the CPU runs.
 //!
 //! Where codes are equal the builder keeps the primitives' input order,
 //! which obvhs' unstable sort does not promise. So the arbiter is obvhs'
@@ -20,6 +20,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::ploc::morton::{morton_encode_u64_unorm, morton_encode_u128_unorm};
 use obvhs::ploc::{PlocBuilder, SortPrecision};
 use obvhs::triangle::Triangle;
+use wavetrace::geom::simd::Level;
 use wavetrace::settings::BvhQuality;
 use wavetrace::systems::accel::mesh_triangles;
 use wavetrace::systems::ploc;
@@ -58,7 +59,7 @@ fn obvhs(prims: &[Triangle], indices: Vec<u32>, p: BvhBuildParams) -> Bvh2 {
 
 /// The tree of `prims` (built with `p`'s PLOC parameters) equals the
 /// arbiter's for every thread count, in the build the CPU runs and in the
-/// baseline build, and carries the given primitive indices.
+/// build of every level below it, and carries the given primitive indices.
 fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
     // Indices other than the positions, so that a leaf naming its
     // position rather than its index is caught.
@@ -77,13 +78,9 @@ fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
             &direct,
         );
     }
-    let build = |baseline: bool| {
-        let f = if baseline {
-            ploc::build_baseline
-        } else {
-            ploc::build
-        };
-        f(
+    let build = |level: Level| {
+        ploc::build_at(
+            level,
             prims,
             indices.clone(),
             p.ploc_search_distance,
@@ -92,12 +89,14 @@ fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
         )
     };
     for threads in [1, 2, 3] {
-        let got = on_threads(threads, || build(false));
+        let got = on_threads(threads, || build(Level::active()));
         assert_same(&format!("{what}, {threads} threads"), &got, &want);
         assert_eq!(got.primitive_indices, indices, "{what}: primitive indices");
     }
-    let got = on_threads(2, || build(true));
-    assert_same(&format!("{what}, baseline"), &got, &want);
+    for level in Level::ALL.into_iter().filter(|&l| l < Level::active()) {
+        let got = on_threads(2, || build(level));
+        assert_same(&format!("{what}, {level:?}"), &got, &want);
+    }
 }
 
 #[test]

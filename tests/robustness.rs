@@ -9,6 +9,7 @@ use glam::{DQuat, DVec3, Vec3, Vec3A};
 use wavetrace::geom::intersect;
 use wavetrace::geom::offset::offset_ray_origin;
 use wavetrace::geom::optics::{fresnel_dielectric, reflect, refract};
+use wavetrace::geom::simd::Level;
 use wavetrace::light::Light;
 use wavetrace::material::Material;
 use wavetrace::render::rays::RayBatch;
@@ -18,10 +19,9 @@ use wavetrace::render::shade::shade;
 use wavetrace::render::stats::RenderStats;
 use wavetrace::render::surface::surface;
 use wavetrace::render::trace::packet::{
-    LANES, PacketStacks, intersect_batch, intersect_batch_scalar, occluded_batch,
-    occluded_batch_scalar,
+    LANES, PacketStacks, intersect_batch_at, occluded_batch_at,
 };
-use wavetrace::render::trace::{Hit, intersect_scalar, occluded_scalar};
+use wavetrace::render::trace::{Hit, intersect_at, occluded_at};
 use wavetrace::scene::components::{MeshGeometry, Shape, Transform};
 
 const SCALES: [f64; 6] = [1e-4, 1e-2, 1.0, 1e2, 1e4, 1e6];
@@ -55,45 +55,62 @@ fn fan(o: Vec3A, d: Vec3A, t_max: f32) -> RayBatch {
     rays
 }
 
-/// `trace::intersect` (the AVX2 + FMA build where the CPU has it), checked
-/// on every ray of the suite against the baseline build, and against the
-/// packet kernels (both builds) on a packet of eight rays fanned out from
-/// it: the same hit, bit for bit, on every lane.
+/// The instruction-set levels this CPU runs, lowest (the baseline) first:
+/// every check below runs each level's build of the kernels.
+fn levels() -> impl Iterator<Item = Level> {
+    Level::ALL.into_iter().filter(|&l| l <= Level::supported())
+}
+
+/// The closest hit along `(o, d)` (the build the CPU runs), checked on
+/// every ray of the suite against the other levels' builds, and against the
+/// packet kernels (every level's build) on a packet of eight rays fanned out
+/// from it: the same hit, bit for bit, on every lane as the baseline
+/// single-ray kernel's.
 fn intersect(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
     let h = wavetrace::render::trace::intersect(rs, o, d, t_max);
-    let s = intersect_scalar(rs, o, d, t_max);
-    assert_eq!(
-        bits(&h),
-        bits(&s),
-        "SIMD and scalar builds disagree on {o} + t {d}"
-    );
     let rays = fan(o, d, t_max);
     let mut stacks = PacketStacks::default();
     let mut lanes = Vec::new();
-    let mut out = |first: usize, h: &[Hit]| lanes.extend((first..).zip(h.iter().copied()));
-    intersect_batch(rs, &rays, 0..LANES, &mut stacks, &mut out);
-    intersect_batch_scalar(rs, &rays, 0..LANES, &mut stacks, &mut out);
-    assert_eq!(lanes.len(), 2 * LANES);
-    for (i, p) in lanes {
-        let single = intersect_scalar(rs, rays.origin(i), rays.direction(i), t_max);
+    for level in levels() {
+        let s = intersect_at(level, rs, o, d, t_max);
         assert_eq!(
-            bits(&p),
-            bits(&single),
-            "packet and single-ray kernels disagree on lane {i} around {o} + t {d}"
+            bits(&h),
+            bits(&s),
+            "the {level:?} build disagrees with the CPU's on {o} + t {d}"
         );
+        let mut out = |first: usize, h: &[Hit]| lanes.push((level, first, h.to_vec()));
+        intersect_batch_at(level, rs, &rays, 0..LANES, &mut stacks, &mut out);
     }
+    let mut checked = 0;
+    for (level, first, hits) in lanes {
+        for (i, p) in (first..).zip(hits) {
+            let single = intersect_at(
+                Level::Baseline,
+                rs,
+                rays.origin(i),
+                rays.direction(i),
+                t_max,
+            );
+            assert_eq!(
+                bits(&p),
+                bits(&single),
+                "{level:?} packet and baseline single-ray kernels disagree on lane {i} around {o} + t {d}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, levels().count() * LANES);
     h
 }
 
-/// The packet kernels (both builds) on ray `(o, d)` in lane 0 of a packet
-/// whose other lanes go from `o` into the other seven octants, so that the
-/// lanes part ways at once: checked lane by lane against the baseline
-/// single-ray kernels, closest and any hit, in `rs` and in `together` (the
-/// same scene with `lane_walks_together` set, whose packets of mixed
-/// octants hand their lanes' walks over to `walk_lanes`). Those packets run
-/// through a kernel of their own, dispatched like the others, so both
-/// batch builds reach the build the CPU allows; `WAVETRACE_SIMD=scalar`
-/// runs the baseline one.
+/// The packet kernels (every level's build) on ray `(o, d)` in lane 0 of a
+/// packet whose other lanes go from `o` into the other seven octants, so
+/// that the lanes part ways at once: checked lane by lane against the
+/// baseline single-ray kernels, closest and any hit, in `rs` and in
+/// `together` (the same scene with `lane_walks_together` set, whose packets
+/// of mixed octants hand their lanes' walks over to `walk_lanes`). Those
+/// packets run through a kernel of their own, dispatched like the others,
+/// so every batch build reaches the build of its own level.
 fn scattered(rs: &RenderScene, together: &RenderScene, o: Vec3A, d: Vec3A) {
     let mut rays = RayBatch::with_capacity(LANES);
     for k in 0..LANES {
@@ -108,53 +125,62 @@ fn scattered(rs: &RenderScene, together: &RenderScene, o: Vec3A, d: Vec3A) {
     for scene in [rs, together] {
         let mut hits = Vec::new();
         let mut blocked = Vec::new();
-        let mut out = |first: usize, h: &[Hit]| hits.extend((first..).zip(h.iter().copied()));
-        intersect_batch(scene, &rays, 0..LANES, &mut stacks, &mut out);
-        intersect_batch_scalar(scene, &rays, 0..LANES, &mut stacks, &mut out);
-        occluded_batch(scene, &rays, 0..LANES, &mut stacks, |i, b| {
-            blocked.push((i, b))
-        });
-        occluded_batch_scalar(scene, &rays, 0..LANES, &mut stacks, |i, b| {
-            blocked.push((i, b))
-        });
-        assert_eq!((hits.len(), blocked.len()), (2 * LANES, 2 * LANES));
+        for level in levels() {
+            let mut out = |first: usize, h: &[Hit]| hits.extend((first..).zip(h.iter().copied()));
+            intersect_batch_at(level, scene, &rays, 0..LANES, &mut stacks, &mut out);
+            occluded_batch_at(level, scene, &rays, 0..LANES, &mut stacks, |i, b| {
+                blocked.push((i, b))
+            });
+        }
+        let n = levels().count() * LANES;
+        assert_eq!((hits.len(), blocked.len()), (n, n));
         for ((i, h), (j, b)) in hits.into_iter().zip(blocked) {
             let (oi, di) = (rays.origin(i), rays.direction(i));
             assert_eq!(
                 bits(&h),
-                bits(&intersect_scalar(scene, oi, di, f32::INFINITY)),
+                bits(&intersect_at(Level::Baseline, scene, oi, di, f32::INFINITY)),
                 "scattered packet: lane {i} of {o} + t {d} (together: {})",
                 scene.lane_walks_together
             );
             let (oj, dj) = (rays.origin(j), rays.direction(j));
             assert_eq!(
                 b,
-                occluded_scalar(scene, oj, dj, f32::INFINITY),
+                occluded_at(Level::Baseline, scene, oj, dj, f32::INFINITY),
                 "scattered packet, any hit: lane {j} of {o} + t {d}"
             );
         }
     }
 }
 
-/// `trace::occluded`, checked like [`intersect`].
+/// Whether anything blocks `(o, d)` before `t_max`, checked like
+/// [`intersect`].
 fn occluded(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
     let h = wavetrace::render::trace::occluded(rs, o, d, t_max);
-    assert_eq!(
-        h,
-        occluded_scalar(rs, o, d, t_max),
-        "SIMD and scalar builds disagree on {o} + t {d}"
-    );
     let rays = fan(o, d, t_max);
     let mut stacks = PacketStacks::default();
     let mut lanes = Vec::new();
-    occluded_batch(rs, &rays, 0..LANES, &mut stacks, |i, b| lanes.push((i, b)));
-    occluded_batch_scalar(rs, &rays, 0..LANES, &mut stacks, |i, b| lanes.push((i, b)));
-    assert_eq!(lanes.len(), 2 * LANES);
-    for (i, p) in lanes {
-        let single = occluded_scalar(rs, rays.origin(i), rays.direction(i), t_max);
+    for level in levels() {
+        assert_eq!(
+            h,
+            occluded_at(level, rs, o, d, t_max),
+            "the {level:?} build disagrees with the CPU's on {o} + t {d}"
+        );
+        occluded_batch_at(level, rs, &rays, 0..LANES, &mut stacks, |i, b| {
+            lanes.push((level, i, b))
+        });
+    }
+    assert_eq!(lanes.len(), levels().count() * LANES);
+    for (level, i, p) in lanes {
+        let single = occluded_at(
+            Level::Baseline,
+            rs,
+            rays.origin(i),
+            rays.direction(i),
+            t_max,
+        );
         assert_eq!(
             p, single,
-            "packet and single-ray kernels disagree on lane {i} around {o} + t {d}"
+            "{level:?} packet and baseline single-ray kernels disagree on lane {i} around {o} + t {d}"
         );
     }
     h
@@ -162,15 +188,31 @@ fn occluded(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool {
 
 #[test]
 fn the_simd_build_runs_where_the_cpu_allows() {
-    // On x86-64 with AVX2 and FMA the dispatch takes the SIMD build (so the
-    // comparisons above compare two builds, not one with itself).
+    // On x86-64 the dispatch takes the highest level the CPU has, unless
+    // `WAVETRACE_SIMD` caps it (so the comparisons above compare builds,
+    // not one with itself).
     #[cfg(target_arch = "x86_64")]
-    assert_eq!(
-        wavetrace::geom::simd::simd_enabled(),
-        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar")
-            && std::is_x86_feature_detected!("avx2")
-            && std::is_x86_feature_detected!("fma")
-    );
+    {
+        let avx2 = std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma");
+        let avx512 = avx2
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512vl")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512dq");
+        let supported = if avx512 {
+            Level::Avx512
+        } else if avx2 {
+            Level::Avx2
+        } else {
+            Level::Baseline
+        };
+        assert_eq!(Level::supported(), supported);
+        let cap = std::env::var("WAVETRACE_SIMD")
+            .ok()
+            .and_then(|v| Level::parse(&v))
+            .unwrap_or(Level::Avx512);
+        assert_eq!(Level::active(), cap.min(supported));
+    }
 }
 
 fn f32v(v: DVec3) -> Vec3A {

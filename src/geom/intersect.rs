@@ -605,10 +605,16 @@ pub fn kept(x: f32, keep: u32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    #[cfg(target_arch = "x86_64")]
-    use crate::geom::simd::Avx2;
-    use crate::geom::simd::Baseline;
+    use crate::geom::simd::{Baseline, Level};
     use glam::vec3a;
+
+    /// The levels above the baseline that this CPU runs: the eight-lane
+    /// tests hold each one's build to the baseline's, bit for bit.
+    fn simd_levels() -> impl Iterator<Item = Level> {
+        Level::ALL
+            .into_iter()
+            .filter(|&l| l > Level::Baseline && l <= Level::supported())
+    }
 
     const INF: f32 = f32::INFINITY;
 
@@ -829,25 +835,6 @@ mod tests {
         }
     }
 
-    /// [`triangle8`] built for AVX2 and FMA, as the packet kernels run it.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn triangle8_avx2(
-        rays: &Rays8,
-        lanes: u8,
-        p0: Vec3A,
-        p1: Vec3A,
-        p2: Vec3A,
-        t_max: &[f32; 8],
-    ) -> (u8, TriangleHits8) {
-        // SAFETY: this function's callers guarantee AVX2 and FMA.
-        let avx2 = unsafe { Avx2::new_unchecked() };
-        triangle8(avx2, rays, lanes, p0, p1, p2, t_max)
-    }
-
     /// `triangle8` against `triangle`, lane by lane, bit for bit, on
     /// packets built to reach every path: random rays and triangles of
     /// mixed dominant axes, rays through integer-grid vertices and edges
@@ -908,15 +895,15 @@ mod tests {
             }
             let lanes = (rng.next() & 0xff) as u8 | 1;
             let (found, hits) = triangle8(Baseline, &rays, lanes, p0, p1, p2, &t_max);
-            #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU has AVX2 and FMA (checked just above).
-                let wide = unsafe { triangle8_avx2(&rays, lanes, p0, p1, p2, &t_max) };
-                assert_eq!(wide.0, found, "case {case}");
+            for level in simd_levels() {
+                let wide = crate::with_isa!(level, |isa| triangle8(
+                    isa, &rays, lanes, p0, p1, p2, &t_max
+                ));
+                assert_eq!(wide.0, found, "{level:?}, case {case}");
                 for i in 0..8 {
                     if found & (1 << i) != 0 {
                         let (wide, h) = (wide.1.lane(i), hits.lane(i));
-                        assert_eq!(bits(Some(wide)), bits(Some(h)), "case {case}");
+                        assert_eq!(bits(Some(wide)), bits(Some(h)), "{level:?}, case {case}");
                     }
                 }
             }
@@ -976,14 +963,13 @@ mod tests {
             }
             let lanes = (rng.next() & 0xff) as u8 | 1;
             let (found, t) = sphere8(Baseline, &o, &d, lanes, radius, &t_max);
-            #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU has AVX2 and FMA (checked just above).
-                let wide = unsafe { sphere8_avx2(&o, &d, lanes, radius, &t_max) };
-                assert_eq!(wide.0, found, "case {case}");
+            for level in simd_levels() {
+                let wide =
+                    crate::with_isa!(level, |isa| sphere8(isa, &o, &d, lanes, radius, &t_max));
+                assert_eq!(wide.0, found, "{level:?}, case {case}");
                 for (i, ti) in t.iter().enumerate() {
                     if found & (1 << i) != 0 {
-                        assert_eq!(wide.1[i].to_bits(), ti.to_bits(), "case {case}");
+                        assert_eq!(wide.1[i].to_bits(), ti.to_bits(), "{level:?}, case {case}");
                     }
                 }
             }
@@ -1003,10 +989,10 @@ mod tests {
         assert!(hits > 10_000, "{hits}");
     }
 
-    /// `plane8` and `quad8` against `plane` and `quad`, lane by lane, bit
-    /// for bit: rays toward and away from the plane, parallel to it, in it,
-    /// from behind, through the rectangle's edges, finite `t_max`, NaN and
-    /// infinite input.
+    /// `plane8` and `quad8` (every level's build) against `plane` and
+    /// `quad`, lane by lane, bit for bit: rays toward and away from the
+    /// plane, parallel to it, in it, from behind, through the rectangle's
+    /// edges, finite `t_max`, NaN and infinite input.
     #[test]
     fn plane_and_quad_eight_lanes_agree_with_one_ray_bit_for_bit() {
         let mut rng = Stream(0x0bad_cafe);
@@ -1042,6 +1028,22 @@ mod tests {
             let lanes = (rng.next() & 0xff) as u8 | 1;
             let (pf, pt) = plane8(Baseline, &o, &d, lanes, &t_max);
             let (qf, qt) = quad8(Baseline, &o, &d, lanes, hx, hz, &t_max);
+            for level in simd_levels() {
+                let (wp, wq) = crate::with_isa!(level, |isa| (
+                    plane8(isa, &o, &d, lanes, &t_max),
+                    quad8(isa, &o, &d, lanes, hx, hz, &t_max)
+                ));
+                assert_eq!(wp.0, pf, "{level:?}, case {case}");
+                assert_eq!(wq.0, qf, "{level:?}, case {case}");
+                for i in 0..8 {
+                    if pf & (1 << i) != 0 {
+                        assert_eq!(wp.1[i].to_bits(), pt[i].to_bits(), "{level:?}, case {case}");
+                    }
+                    if qf & (1 << i) != 0 {
+                        assert_eq!(wq.1[i].to_bits(), qt[i].to_bits(), "{level:?}, case {case}");
+                    }
+                }
+            }
             for i in 0..8 {
                 let oi = vec3a(o[0][i], o[1][i], o[2][i]);
                 let di = vec3a(d[0][i], d[1][i], d[2][i]);
@@ -1060,23 +1062,5 @@ mod tests {
             }
         }
         assert!(plane_hits > 10_000 && quad_hits > 5_000 && quad_misses > 5_000);
-    }
-
-    /// [`sphere8`] built for AVX2 and FMA, as the packet kernels run it.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn sphere8_avx2(
-        o: &[[f32; 8]; 3],
-        d: &[[f32; 8]; 3],
-        lanes: u8,
-        radius: f32,
-        t_max: &[f32; 8],
-    ) -> (u8, [f32; 8]) {
-        // SAFETY: this function's callers guarantee AVX2 and FMA.
-        let avx2 = unsafe { Avx2::new_unchecked() };
-        sphere8(avx2, o, d, lanes, radius, t_max)
     }
 }

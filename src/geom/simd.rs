@@ -1,38 +1,166 @@
-//! Which vector instructions the eight-lane kernels run: the CPU check
-//! ([`simd_enabled`]), and the instruction set as a value ([`Simd`]) that
-//! the kernels take, so that their lane masks are one instruction in the
-//! AVX2 build and two in the baseline one.
+//! Which vector instructions the eight-lane kernels run: the levels a
+//! kernel is built at ([`Level`]: the baseline, AVX2 with FMA, AVX-512),
+//! the CPU check ([`Level::active`]), the dispatch
+//! ([`with_isa!`](crate::with_isa!)), and each instruction set as a value
+//! ([`Simd`]) that the kernels take, so that their lane masks are one
+//! instruction in the SIMD builds and two in the baseline one.
 //!
-//! A kernel is compiled twice over one `#[inline(always)]` body, once in a
-//! function built for AVX2 and FMA and once for the baseline CPU, and the
-//! body cannot tell which it was inlined into. Where a loop over eight
-//! lanes ends in a bit mask, that mask's instructions decide how wide the
+//! A kernel is compiled once per level over one `#[inline(always)]` body,
+//! in a function built for that level's target features, and the body
+//! cannot tell which it was inlined into. Where a loop over eight lanes
+//! ends in a bit mask, that mask's instructions decide how wide the
 //! compiler makes the loop: SSE's four-lane `movmskps` splits it into two
 //! four-wide halves even in the AVX2 build, where AVX's eight-lane
-//! `vmovmskps` keeps it whole. So each build passes its instruction set as
-//! a token: [`Baseline`] (SSE2, part of every x86-64 CPU) or [`Avx2`],
-//! which exists only where the CPU has been found to support AVX2 and FMA
-//! (the way `pulp` and `std::simd`'s users make run-time dispatch sound).
-//! Both give the same masks, bit for bit.
+//! `vmovmskps` keeps it whole, and AVX-512's comparisons write a mask
+//! register directly. So each build passes its instruction set as a
+//! token: [`Baseline`] (SSE2, part of every x86-64 CPU), [`Avx2`] or
+//! [`Avx512`], which exist only where the CPU has been found to support
+//! them (the way `pulp` and `std::simd`'s users make run-time dispatch
+//! sound). All give the same masks, bit for bit, and the same arithmetic:
+//! nothing is contracted into a fused multiply-add, and an explicit
+//! `mul_add` is one correctly rounded operation in every build (an
+//! instruction in the SIMD builds, a call to libm in the baseline).
+//!
+//! The AVX-512 build keeps the eight-lane packets and vectors (256-bit
+//! registers, AVX-512VL): it gains mask registers (a comparison is one
+//! instruction to a lane mask), 32 vector registers instead of 16, and
+//! the compiler's use of the wider forms where it finds them (eight
+//! doubles at once in the `f64` steps).
 
-/// Whether this CPU runs the AVX2 + FMA build of the kernels (detected
-/// once; `WAVETRACE_SIMD=scalar` forces the baseline build, for
-/// comparisons).
-#[cfg(target_arch = "x86_64")]
-#[inline]
-pub fn simd_enabled() -> bool {
-    use std::sync::OnceLock;
-    static ENABLED: OnceLock<bool> = OnceLock::new();
-    *ENABLED.get_or_init(|| {
-        std::env::var("WAVETRACE_SIMD").map_or(true, |v| v != "scalar") && Avx2::detect().is_some()
-    })
+/// An instruction-set level the kernels are built at, lowest first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Level {
+    /// The baseline CPU: SSE2 on x86-64, plain code elsewhere.
+    Baseline,
+    /// AVX2 with FMA (x86-64).
+    Avx2,
+    /// AVX-512 F, VL, BW and DQ with AVX2 and FMA (x86-64), on eight
+    /// lanes of 256 bits.
+    Avx512,
 }
 
-/// Whether this CPU runs a SIMD build of the kernels: never off x86-64.
-#[cfg(not(target_arch = "x86_64"))]
-#[inline]
-pub fn simd_enabled() -> bool {
-    false
+impl Level {
+    /// Every level, lowest first.
+    pub const ALL: [Level; 3] = [Level::Baseline, Level::Avx2, Level::Avx512];
+
+    /// The highest level this CPU runs, whatever `WAVETRACE_SIMD` says
+    /// (detected once).
+    pub fn supported() -> Level {
+        use std::sync::OnceLock;
+        static SUPPORTED: OnceLock<Level> = OnceLock::new();
+        *SUPPORTED.get_or_init(|| {
+            #[cfg(target_arch = "x86_64")]
+            {
+                if Avx512::detect().is_some() {
+                    return Level::Avx512;
+                }
+                if Avx2::detect().is_some() {
+                    return Level::Avx2;
+                }
+            }
+            Level::Baseline
+        })
+    }
+
+    /// The level the dispatched kernels run: [`Level::supported`], capped
+    /// by the environment variable `WAVETRACE_SIMD` (`scalar`, `avx2` or
+    /// `avx512`, for comparisons; any other value is reported once on
+    /// standard error and ignored). Read once.
+    pub fn active() -> Level {
+        use std::sync::OnceLock;
+        static ACTIVE: OnceLock<Level> = OnceLock::new();
+        *ACTIVE.get_or_init(|| {
+            let cap = match std::env::var("WAVETRACE_SIMD") {
+                Err(_) => Level::Avx512,
+                Ok(v) => Level::parse(&v).unwrap_or_else(|| {
+                    eprintln!(
+                        "warning: WAVETRACE_SIMD={v:?} is not one of scalar, avx2, avx512; ignored"
+                    );
+                    Level::Avx512
+                }),
+            };
+            cap.min(Level::supported())
+        })
+    }
+
+    /// The level a `WAVETRACE_SIMD` value names: `scalar` (the baseline),
+    /// `avx2` or `avx512`.
+    pub fn parse(name: &str) -> Option<Level> {
+        match name {
+            "scalar" => Some(Level::Baseline),
+            "avx2" => Some(Level::Avx2),
+            "avx512" => Some(Level::Avx512),
+            _ => None,
+        }
+    }
+
+    /// The level's `WAVETRACE_SIMD` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Level::Baseline => "scalar",
+            Level::Avx2 => "avx2",
+            Level::Avx512 => "avx512",
+        }
+    }
+}
+
+/// Evaluates `$body` with `$isa` bound to the token of the build at level
+/// `$level` (a [`Level`], lowered to [`Level::supported`] where the CPU
+/// runs less), inlined into a function built for that level's target
+/// features; the result is the body's. The body is compiled once per
+/// level: it must not name the token's type. Only what is inlined into it
+/// is built for the level: what it calls must be `#[inline(always)]` (a
+/// closure or function the optimiser keeps out of line is built for the
+/// baseline).
+#[macro_export]
+macro_rules! with_isa {
+    ($level:expr, |$isa:ident| $body:expr) => {{
+        match ::std::cmp::min($level, $crate::geom::simd::Level::supported()) {
+            #[cfg(target_arch = "x86_64")]
+            $crate::geom::simd::Level::Avx512 => {
+                /// `f` built for AVX-512 (F, VL, BW, DQ), AVX2 and FMA.
+                ///
+                /// # Safety
+                /// The CPU must support them.
+                #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+                unsafe fn avx512<R>(f: impl FnOnce($crate::geom::simd::Avx512) -> R) -> R {
+                    // SAFETY: this function's callers guarantee AVX-512.
+                    f(unsafe { $crate::geom::simd::Avx512::new_unchecked() })
+                }
+                // SAFETY: the CPU supports AVX-512 (the level is at most
+                // `Level::supported`).
+                unsafe {
+                    avx512(
+                        #[inline(always)]
+                        |$isa| $body,
+                    )
+                }
+            }
+            #[cfg(target_arch = "x86_64")]
+            $crate::geom::simd::Level::Avx2 => {
+                /// `f` built for AVX2 and FMA.
+                ///
+                /// # Safety
+                /// The CPU must support them.
+                #[target_feature(enable = "avx2,fma")]
+                unsafe fn avx2<R>(f: impl FnOnce($crate::geom::simd::Avx2) -> R) -> R {
+                    // SAFETY: this function's callers guarantee AVX2 and FMA.
+                    f(unsafe { $crate::geom::simd::Avx2::new_unchecked() })
+                }
+                // SAFETY: the CPU supports AVX2 and FMA (as above).
+                unsafe {
+                    avx2(
+                        #[inline(always)]
+                        |$isa| $body,
+                    )
+                }
+            }
+            _ => {
+                let $isa = $crate::geom::simd::Baseline;
+                $body
+            }
+        }
+    }};
 }
 
 /// An instruction set the eight-lane kernels are built for: the two lane
@@ -196,10 +324,9 @@ impl Simd for Avx2 {
     #[inline(always)]
     fn range(self, x: &[f32; 8], lanes: u8) -> (f32, f32) {
         use std::arch::x86_64::{
-            _mm_cvtss_f32, _mm_max_ps, _mm_min_ps, _mm_movehl_ps, _mm_shuffle_ps, _mm256_and_si256,
-            _mm256_blendv_ps, _mm256_castps256_ps128, _mm256_castsi256_ps, _mm256_cmpeq_epi32,
-            _mm256_extractf128_ps, _mm256_loadu_ps, _mm256_set1_epi32, _mm256_set1_ps,
-            _mm256_setr_epi32, _mm256_setzero_si256,
+            _mm256_and_si256, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_cmpeq_epi32,
+            _mm256_loadu_ps, _mm256_set1_epi32, _mm256_set1_ps, _mm256_setr_epi32,
+            _mm256_setzero_si256,
         };
         // SAFETY: as in `le_mask`; the load reads one eight-float array.
         unsafe {
@@ -209,13 +336,108 @@ impl Simd for Avx2 {
             let off = _mm256_castsi256_ps(_mm256_cmpeq_epi32(lane, _mm256_setzero_si256()));
             let lo8 = _mm256_blendv_ps(v, _mm256_set1_ps(f32::INFINITY), off);
             let hi8 = _mm256_blendv_ps(v, _mm256_set1_ps(f32::NEG_INFINITY), off);
-            let lo4 = _mm_min_ps(_mm256_castps256_ps128(lo8), _mm256_extractf128_ps::<1>(lo8));
-            let hi4 = _mm_max_ps(_mm256_castps256_ps128(hi8), _mm256_extractf128_ps::<1>(hi8));
-            let lo2 = _mm_min_ps(lo4, _mm_movehl_ps(lo4, lo4));
-            let hi2 = _mm_max_ps(hi4, _mm_movehl_ps(hi4, hi4));
-            let lo1 = _mm_min_ps(lo2, _mm_shuffle_ps::<0b01>(lo2, lo2));
-            let hi1 = _mm_max_ps(hi2, _mm_shuffle_ps::<0b01>(hi2, hi2));
-            (_mm_cvtss_f32(lo1), _mm_cvtss_f32(hi1))
+            min_max(lo8, hi8)
+        }
+    }
+}
+
+/// The least lane of `lo8` and the greatest of `hi8`: a tree of three
+/// minima (maxima).
+///
+/// # Safety
+/// The CPU must support AVX; inlined into a function built for it.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn min_max(lo8: std::arch::x86_64::__m256, hi8: std::arch::x86_64::__m256) -> (f32, f32) {
+    use std::arch::x86_64::{
+        _mm_cvtss_f32, _mm_max_ps, _mm_min_ps, _mm_movehl_ps, _mm_shuffle_ps,
+        _mm256_castps256_ps128, _mm256_extractf128_ps,
+    };
+    // SAFETY: the caller guarantees AVX.
+    unsafe {
+        let lo4 = _mm_min_ps(_mm256_castps256_ps128(lo8), _mm256_extractf128_ps::<1>(lo8));
+        let hi4 = _mm_max_ps(_mm256_castps256_ps128(hi8), _mm256_extractf128_ps::<1>(hi8));
+        let lo2 = _mm_min_ps(lo4, _mm_movehl_ps(lo4, lo4));
+        let hi2 = _mm_max_ps(hi4, _mm_movehl_ps(hi4, hi4));
+        let lo1 = _mm_min_ps(lo2, _mm_shuffle_ps::<0b01>(lo2, lo2));
+        let hi1 = _mm_max_ps(hi2, _mm_shuffle_ps::<0b01>(hi2, hi2));
+        (_mm_cvtss_f32(lo1), _mm_cvtss_f32(hi1))
+    }
+}
+
+/// AVX-512 (F, VL, BW and DQ) with AVX2 and FMA, on 256-bit vectors:
+/// comparisons straight to mask registers. A value of this type is the
+/// proof that the CPU supports them, as for [`Avx2`].
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug)]
+pub struct Avx512(());
+
+#[cfg(target_arch = "x86_64")]
+impl Avx512 {
+    /// The token, unchecked.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512 F, VL, BW and DQ, AVX2 and FMA.
+    #[inline(always)]
+    pub unsafe fn new_unchecked() -> Self {
+        Self(())
+    }
+
+    /// The token, where this CPU supports them (whatever `WAVETRACE_SIMD`
+    /// says).
+    pub fn detect() -> Option<Self> {
+        (Avx2::detect().is_some()
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512vl")
+            && std::is_x86_feature_detected!("avx512bw")
+            && std::is_x86_feature_detected!("avx512dq"))
+        .then_some(Self(()))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Simd for Avx512 {
+    /// One comparison, to a mask register.
+    #[inline(always)]
+    fn le_mask(self, a: &[f32; 8], b: &[f32; 8]) -> u8 {
+        use std::arch::x86_64::{_CMP_LE_OQ, _mm256_cmp_ps_mask, _mm256_loadu_ps};
+        // SAFETY: `self` exists only where the CPU supports AVX-512 F and
+        // VL (see `new_unchecked`), and each load reads one eight-float
+        // array.
+        unsafe {
+            _mm256_cmp_ps_mask::<_CMP_LE_OQ>(
+                _mm256_loadu_ps(a.as_ptr()),
+                _mm256_loadu_ps(b.as_ptr()),
+            )
+        }
+    }
+
+    /// The sign bits, to a mask register (AVX-512 DQ).
+    #[inline(always)]
+    fn sign_mask(self, v: &[i32; 8]) -> u8 {
+        use std::arch::x86_64::{_mm256_loadu_si256, _mm256_movepi32_mask};
+        // SAFETY: as in `le_mask` (DQ and VL); the load reads one
+        // eight-integer array.
+        unsafe { _mm256_movepi32_mask(_mm256_loadu_si256(v.as_ptr().cast())) }
+    }
+
+    /// As [`Avx2`]'s: one rounding instruction.
+    #[inline(always)]
+    fn floor_i64(self, x: f64) -> i64 {
+        x.floor() as i64
+    }
+
+    /// The other lanes made +inf (-inf) by a masked move from the lane
+    /// mask itself, then [`Avx2`]'s tree of minima (maxima).
+    #[inline(always)]
+    fn range(self, x: &[f32; 8], lanes: u8) -> (f32, f32) {
+        use std::arch::x86_64::{_mm256_loadu_ps, _mm256_mask_mov_ps, _mm256_set1_ps};
+        // SAFETY: as in `le_mask`; the load reads one eight-float array.
+        unsafe {
+            let v = _mm256_loadu_ps(x.as_ptr());
+            let lo8 = _mm256_mask_mov_ps(_mm256_set1_ps(f32::INFINITY), lanes, v);
+            let hi8 = _mm256_mask_mov_ps(_mm256_set1_ps(f32::NEG_INFINITY), lanes, v);
+            min_max(lo8, hi8)
         }
     }
 }
@@ -259,16 +481,21 @@ mod tests {
         (0..8).fold(0, |m, i| m | (((v[i] < 0) as u8) << i))
     }
 
+    /// The levels this CPU runs, each of which the tests check (on a CPU
+    /// with AVX-512, all three).
+    fn levels() -> impl Iterator<Item = Level> {
+        Level::ALL.into_iter().filter(|&l| l <= Level::supported())
+    }
+
     /// Every instruction set's masks against the definitions, on random
     /// bits and on the values where a comparison is easy to get wrong:
     /// signed zeros, infinities, NaNs (quiet, signalling, negative),
-    /// subnormals and ties.
+    /// subnormals and ties; each in a function built for its level.
     #[test]
     fn masks_are_the_definitions_in_every_instruction_set() {
         let signalling = f32::from_bits(0x7f80_0001);
         let mut next = xorshift(0x2545_f491_4f6c_dd1d);
-        #[cfg(target_arch = "x86_64")]
-        let avx2 = Avx2::detect();
+        let mut cases = Vec::new();
         for case in 0..20_000 {
             let (mut a, mut b, mut v) = ([0.0f32; 8], [0.0f32; 8], [0i32; 8]);
             for i in 0..8 {
@@ -283,13 +510,16 @@ mod tests {
                 };
                 v[i] = (r >> 16) as i32;
             }
-            let (le, sign) = (le_reference(&a, &b), sign_reference(&v));
-            assert_eq!(Baseline.le_mask(&a, &b), le, "case {case}: {a:?} <= {b:?}");
-            assert_eq!(Baseline.sign_mask(&v), sign, "case {case}: {v:?}");
-            #[cfg(target_arch = "x86_64")]
-            if let Some(avx2) = avx2 {
-                assert_eq!(avx2.le_mask(&a, &b), le, "case {case}: {a:?} <= {b:?}");
-                assert_eq!(avx2.sign_mask(&v), sign, "case {case}: {v:?}");
+            cases.push((a, b, v));
+        }
+        for level in levels() {
+            let got: Vec<(u8, u8)> = crate::with_isa!(level, |isa| cases
+                .iter()
+                .map(|(a, b, v)| (isa.le_mask(a, b), isa.sign_mask(v)))
+                .collect());
+            for (case, ((a, b, v), got)) in cases.iter().zip(got).enumerate() {
+                let want = (le_reference(a, b), sign_reference(v));
+                assert_eq!(got, want, "{level:?}, case {case}: {a:?} <= {b:?}, {v:?}");
             }
         }
     }
@@ -302,8 +532,7 @@ mod tests {
     fn ranges_are_the_definition_in_every_instruction_set() {
         let special: Vec<f32> = SPECIAL.into_iter().filter(|x| !x.is_nan()).collect();
         let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
-        #[cfg(target_arch = "x86_64")]
-        let avx2 = Avx2::detect();
+        let mut cases = Vec::new();
         for case in 0..20_000 {
             let mut x = [0.0f32; 8];
             for v in &mut x {
@@ -314,37 +543,32 @@ mod tests {
                     _ => [2.5, -2.5][r as usize % 2],
                 };
             }
-            let lanes = (next() as u8).max(1);
-            let on = (0..8).filter(|i| lanes & (1 << i) != 0).map(|i| x[i]);
-            let lo = on.clone().fold(f32::INFINITY, f32::min);
-            let hi = on.fold(f32::NEG_INFINITY, f32::max);
-            assert_eq!(
-                Baseline.range(&x, lanes),
-                (lo, hi),
-                "case {case}: {x:?} {lanes:#b}"
-            );
-            #[cfg(target_arch = "x86_64")]
-            if let Some(avx2) = avx2 {
-                assert_eq!(
-                    avx2.range(&x, lanes),
-                    (lo, hi),
-                    "case {case}: {x:?} {lanes:#b}"
-                );
+            cases.push((x, (next() as u8).max(1)));
+        }
+        for level in levels() {
+            let got: Vec<(f32, f32)> = crate::with_isa!(level, |isa| cases
+                .iter()
+                .map(|(x, lanes)| isa.range(x, *lanes))
+                .collect());
+            for (case, ((x, lanes), got)) in cases.iter().zip(got).enumerate() {
+                let on = (0..8).filter(|i| lanes & (1 << i) != 0).map(|i| x[i]);
+                let lo = on.clone().fold(f32::INFINITY, f32::min);
+                let hi = on.fold(f32::NEG_INFINITY, f32::max);
+                assert_eq!(got, (lo, hi), "{level:?}, case {case}: {x:?} {lanes:#b}");
             }
         }
     }
 
-    /// `Avx2::floor_i64` over `xs`, in a function built for AVX2 (where it
-    /// is the rounding instruction, not a call).
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 and FMA (`avx2` proves it).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn floors_avx2(avx2: Avx2, xs: &[f64], out: &mut [i64]) {
-        for i in 0..xs.len() {
-            out[i] = avx2.floor_i64(xs[i]);
+    /// A `WAVETRACE_SIMD` value names its level, and nothing else does.
+    #[test]
+    fn level_names_parse_back() {
+        for level in Level::ALL {
+            assert_eq!(Level::parse(level.name()), Some(level));
         }
+        for name in ["", "AVX2", "sse2", "avx512 ", "baseline"] {
+            assert_eq!(Level::parse(name), None, "{name:?}");
+        }
+        assert!(Level::active() <= Level::supported());
     }
 
     /// Every instruction set's floor against `floor() as i64` (the
@@ -390,14 +614,10 @@ mod tests {
             });
         }
         let want: Vec<i64> = xs.iter().map(|x| x.floor() as i64).collect();
-        let base: Vec<i64> = xs.iter().map(|&x| Baseline.floor_i64(x)).collect();
-        assert_eq!(base, want);
-        #[cfg(target_arch = "x86_64")]
-        if let Some(avx2) = Avx2::detect() {
-            let mut got = vec![0; xs.len()];
-            // SAFETY: the token proves the CPU has AVX2 and FMA.
-            unsafe { floors_avx2(avx2, &xs, &mut got) };
-            assert_eq!(got, want);
+        for level in levels() {
+            let got: Vec<i64> =
+                crate::with_isa!(level, |isa| xs.iter().map(|&x| isa.floor_i64(x)).collect());
+            assert_eq!(got, want, "{level:?}");
         }
     }
 }

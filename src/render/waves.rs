@@ -26,9 +26,7 @@ use super::surface::surface;
 use super::tiles::Tile;
 use super::trace::packet::{self, PacketStacks, intersect_batch, occluded_batch};
 use super::trace::{Hit, NO_HIT};
-#[cfg(target_arch = "x86_64")]
-use crate::geom::simd::Avx2;
-use crate::geom::simd::{Baseline, Simd};
+use crate::geom::simd::{Level, Simd};
 use crate::settings::RenderSettings;
 
 /// One worker's buffers, reused tile after tile.
@@ -326,31 +324,18 @@ impl<'a> Stages<'a> {
     }
 
     /// Makes `wave` the camera rays of `samples`, of path weight `weight`,
-    /// eight at a time ([`camera::directions8`]). Runs a build for AVX2
-    /// and FMA where the CPU has them, as [`Stages::shade`] does, with the
-    /// sample source and the ray generation inlined into it: the same
-    /// operations, so the same bits (eight lanes a vector instruction
-    /// rather than four; 643.3 M instructions in all against 639.2 M).
+    /// eight at a time ([`camera::directions8`]). Runs the build for the
+    /// level the CPU allows ([`Level::active`]), as [`Stages::shade`] does,
+    /// with the sample source and the ray generation inlined into it: the
+    /// same operations, so the same bits (eight lanes a vector instruction
+    /// rather than four; 643.3 M instructions in all against 639.2 M, AVX2
+    /// against the baseline).
     fn camera_wave(&self, samples: impl SampleSource, weight: f32, wave: &mut Wave) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::geom::simd::simd_enabled() {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe { self.camera_wave_avx2(samples, weight, wave) };
-        }
-        self.camera_wave_in(samples, weight, wave)
+        crate::with_isa!(Level::active(), |_isa| self
+            .camera_wave_in(samples, weight, wave))
     }
 
-    /// [`Stages::camera_wave`] built for AVX2 and FMA.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn camera_wave_avx2(&self, samples: impl SampleSource, weight: f32, wave: &mut Wave) {
-        self.camera_wave_in(samples, weight, wave)
-    }
-
-    /// [`Stages::camera_wave`]'s body, for either build.
+    /// [`Stages::camera_wave`]'s body, for every build.
     #[inline(always)]
     fn camera_wave_in(&self, mut samples: impl SampleSource, weight: f32, wave: &mut Wave) {
         let inv_w = 1.0 / self.settings.width as f32;
@@ -394,47 +379,24 @@ impl<'a> Stages<'a> {
 
     /// Shades every hit of the current wave (`ws.hits` its hits): local
     /// terms to the pixels, shadow queries to `ws.shadows` and
-    /// `ws.area_shadows`, admitted secondary rays to `ws.next`. Runs a
-    /// build for AVX2 and FMA where the CPU has them
-    /// ([`simd_enabled`](crate::geom::simd::simd_enabled)), with
+    /// `ws.area_shadows`, admitted secondary rays to `ws.next`. Runs the
+    /// build for the level the CPU allows ([`Level::active`]), with
     /// [`surface`] and [`shade`] inlined into it: the same operations,
     /// none fused (the compiler never contracts `a * b + c`), so the same
     /// bits, in fewer instructions (classic scene, 320x180, 9 spp:
-    /// 724.4 M against 686.0 M in all). Each build comes in two, with and
-    /// without the paths a plain frame does not take ([`shade`]'s `PLAIN`,
-    /// chosen by [`RenderScene::plain_shading`](super::scene::RenderScene::plain_shading)).
+    /// 724.4 M against 686.0 M in all, the baseline against AVX2). Each
+    /// build comes in two, with and without the paths a plain frame does
+    /// not take ([`shade`]'s `PLAIN`, chosen by
+    /// [`RenderScene::plain_shading`](super::scene::RenderScene::plain_shading)).
     fn shade(&mut self, ws: &mut Workspace) {
-        let plain = self.scene.plain_shading;
-        #[cfg(target_arch = "x86_64")]
-        if crate::geom::simd::simd_enabled() {
-            // SAFETY: the CPU has AVX2 and FMA (checked just above).
-            return unsafe {
-                if plain {
-                    self.shade_avx2::<true>(ws)
-                } else {
-                    self.shade_avx2::<false>(ws)
-                }
-            };
-        }
-        if plain {
-            self.shade_in::<true>(Baseline, ws)
+        if self.scene.plain_shading {
+            crate::with_isa!(Level::active(), |isa| self.shade_in::<true>(isa, ws))
         } else {
-            self.shade_in::<false>(Baseline, ws)
+            crate::with_isa!(Level::active(), |isa| self.shade_in::<false>(isa, ws))
         }
     }
 
-    /// [`Stages::shade`] built for AVX2 and FMA.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn shade_avx2<const PLAIN: bool>(&mut self, ws: &mut Workspace) {
-        // SAFETY: this function's callers guarantee AVX2 and FMA.
-        self.shade_in::<PLAIN>(unsafe { Avx2::new_unchecked() }, ws)
-    }
-
-    /// [`Stages::shade`]'s body, for either build. The hits are taken
+    /// [`Stages::shade`]'s body, for every build. The hits are taken
     /// eight at a time: where lanes can shade the hits of the instance the
     /// group's first hit is on ([`lane_material`]), those of the group that
     /// are on it are shaded at once ([`shade8`]), and the others one by one

@@ -27,7 +27,7 @@ use obvhs::{Boundable, BvhBuildParams};
 use rayon::prelude::*;
 
 use crate::geom::prefetch;
-use crate::geom::simd::simd_enabled;
+use crate::geom::simd::Level;
 
 /// Builds the eight-wide BVH of `primitives` as obvhs'
 /// `build_cwbvh` does (PLOC, reinsertion, collapse), with the collapse
@@ -197,9 +197,8 @@ struct Costs {
 struct Collapse<'a> {
     bvh2: &'a Bvh2,
     max_prims_per_leaf: u32,
-    /// Whether the serial passes run their AVX2 and FMA build (the CPU has
-    /// them).
-    simd: bool,
+    /// The level whose build the serial passes run.
+    level: Level,
     /// Levels of the binary tree the cost pass forks at (two tasks each).
     cost_forks: u32,
     /// Levels of the wide tree the layout pass forks at (up to eight).
@@ -215,19 +214,15 @@ struct Collapse<'a> {
 /// the tree obvhs' `bvh2_to_cwbvh(bvh2, max_prims_per_leaf, true, false)`
 /// makes.
 ///
-/// Runs the build for AVX2 and FMA where the CPU has them
-/// ([`simd_enabled`]).
+/// Runs the build for the level the CPU allows ([`Level::active`]).
 pub fn collapse(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
-    collapse_in(bvh2, max_prims_per_leaf, simd_enabled())
+    collapse_at(Level::active(), bvh2, max_prims_per_leaf)
 }
 
-/// [`collapse`] in the baseline build, whatever the CPU (public, so tests
-/// can hold the two builds to the same tree).
-pub fn collapse_baseline(bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
-    collapse_in(bvh2, max_prims_per_leaf, false)
-}
-
-fn collapse_in(bvh2: &Bvh2, max_prims_per_leaf: u32, simd: bool) -> CwBvh {
+/// [`collapse`] in the build for `level`, or the highest level below it
+/// that the CPU runs, whatever `WAVETRACE_SIMD` says (public, so tests can
+/// hold the builds to the same tree).
+pub fn collapse_at(level: Level, bvh2: &Bvh2, max_prims_per_leaf: u32) -> CwBvh {
     let n = bvh2.nodes.len();
     if n == 0 {
         return CwBvh::default();
@@ -237,7 +232,7 @@ fn collapse_in(bvh2: &Bvh2, max_prims_per_leaf: u32, simd: bool) -> CwBvh {
     let mut c = Collapse {
         bvh2,
         max_prims_per_leaf: max_prims_per_leaf.clamp(1, 3),
-        simd,
+        level,
         cost_forks: (n / COST_TASK_NODES).checked_ilog2().unwrap_or(0),
         layout_forks: 0,
         decisions: table(),
@@ -298,26 +293,12 @@ impl Collapse<'_> {
         self.combine(node, &cl, &cr)
     }
 
-    /// Runs `f` (with everything it inlines) in a build for AVX2 and FMA
-    /// where the CPU has them, and in the baseline build elsewhere: the
-    /// same arithmetic, since nothing here is fused.
+    /// Runs `f` (with everything it inlines) in the build for the
+    /// collapse's level ([`with_isa!`](crate::with_isa!)): the same
+    /// arithmetic in every build, since nothing here is fused.
     #[inline(always)]
     fn in_build<R>(&self, f: impl FnOnce() -> R) -> R {
-        /// `f` built for AVX2 and FMA.
-        ///
-        /// # Safety
-        /// The CPU must support AVX2 and FMA.
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
-            f()
-        }
-        #[cfg(target_arch = "x86_64")]
-        if self.simd {
-            // SAFETY: `simd` is set only where the CPU has AVX2 and FMA.
-            return unsafe { avx2(f) };
-        }
-        f()
+        crate::with_isa!(self.level, |_isa| f())
     }
 
     /// [`Self::cost`] on one thread: the subtree's levels top down to list

@@ -34,7 +34,7 @@ use obvhs::ploc::{PlocSearchDistance, SortPrecision};
 use rayon::prelude::*;
 
 use crate::geom::prefetch;
-use crate::geom::simd::simd_enabled;
+use crate::geom::simd::Level;
 
 /// Nodes per block of the search: a block's cost rows (search distance
 /// times this, plus the distance, floats) stay in the L1 and L2 caches.
@@ -51,8 +51,7 @@ const PARALLEL_NODES: usize = 16 << 10;
 /// distance and the Morton code width, and the first
 /// `search_depth_threshold` passes pair each node with one neighbour only.
 ///
-/// Runs the build for AVX2 and FMA where the CPU has them
-/// ([`simd_enabled`]).
+/// Runs the build for the level the CPU allows ([`Level::active`]).
 pub fn build<T: Boundable>(
     primitives: &[T],
     indices: Vec<u32>,
@@ -83,12 +82,14 @@ pub fn build_unless_crowded<T: Boundable>(
     max: Option<usize>,
 ) -> Option<Bvh2> {
     let args = (primitives, indices, precision, search_depth_threshold);
-    build_in(args, distance, max, simd_enabled())
+    build_in(args, distance, max, Level::active())
 }
 
-/// [`build`] in the baseline build, whatever the CPU (public, so tests
-/// can hold the two builds to the same tree).
-pub fn build_baseline<T: Boundable>(
+/// [`build`] in the build for `level`, or the highest level below it that
+/// the CPU runs, whatever `WAVETRACE_SIMD` says (public, so tests can hold
+/// the builds to the same tree).
+pub fn build_at<T: Boundable>(
+    level: Level,
     primitives: &[T],
     indices: Vec<u32>,
     distance: PlocSearchDistance,
@@ -96,16 +97,16 @@ pub fn build_baseline<T: Boundable>(
     search_depth_threshold: usize,
 ) -> Bvh2 {
     let args = (primitives, indices, precision, search_depth_threshold);
-    build_in(args, distance, None, false).expect("no limit on shared codes")
+    build_in(args, distance, None, level).expect("no limit on shared codes")
 }
 
 fn build_in<T: Boundable>(
     args: Args<T>,
     distance: PlocSearchDistance,
     max: Option<usize>,
-    simd: bool,
+    level: Level,
 ) -> Option<Bvh2> {
-    let args = (args.0, args.1, args.2, args.3, max, simd);
+    let args = (args.0, args.1, args.2, args.3, max, level);
     match distance {
         PlocSearchDistance::Minimum => ploc::<1, T>(args),
         PlocSearchDistance::VeryLow => ploc::<2, T>(args),
@@ -120,28 +121,15 @@ fn build_in<T: Boundable>(
 /// one-neighbour passes.
 type Args<'a, T> = (&'a [T], Vec<u32>, SortPrecision, usize);
 
-/// Runs `f` in the build for AVX2 and FMA where `simd` is set (which
-/// [`simd_enabled`] allows); the arithmetic is the same, since nothing is
-/// fused. Only what is inlined into the trampoline is built for AVX2: `f`
+/// Runs `f` in the build for `level` ([`with_isa!`](crate::with_isa!)); the
+/// arithmetic is the same in every build, since nothing is fused. Only
+/// what is inlined into the build's function is built for its level: `f`
 /// is an `#[inline(always)]` closure calling `#[inline(always)]`
 /// functions (a closure with the work in its body was compiled on its
 /// own, for the baseline, and its selection loop stayed scalar).
 #[inline(always)]
-fn in_simd<R>(simd: bool, f: impl FnOnce() -> R) -> R {
-    /// The CPU must support AVX2 and FMA.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn avx2<R>(f: impl FnOnce() -> R) -> R {
-        f()
-    }
-    #[cfg(target_arch = "x86_64")]
-    if simd {
-        // SAFETY: `simd` is set only where `simd_enabled` found AVX2 and
-        // FMA.
-        return unsafe { avx2(f) };
-    }
-    let _ = simd;
-    f()
+fn in_simd<R>(level: Level, f: impl FnOnce() -> R) -> R {
+    crate::with_isa!(level, |_isa| f())
 }
 
 /// A pass's nodes, by coordinate: box minima and maxima per axis, and
@@ -294,13 +282,13 @@ fn cost_row(n: &Nodes, j: usize, k: usize, costs: &mut [f32]) {
 /// The PLOC build proper (see [`build`] and [`build_unless_crowded`]),
 /// with search distance `S`.
 fn ploc<const S: usize, T: Boundable>(
-    (primitives, indices, precision, search_depth_threshold, max, simd): (
+    (primitives, indices, precision, search_depth_threshold, max, level): (
         &[T],
         Vec<u32>,
         SortPrecision,
         usize,
         Option<usize>,
-        bool,
+        Level,
     ),
 ) -> Option<Bvh2> {
     assert!(S < i8::MAX as usize);
@@ -346,9 +334,9 @@ fn ploc<const S: usize, T: Boundable>(
     while count > 1 {
         let merge = &mut merge[..count];
         if S == 1 || depth < search_depth_threshold {
-            pair_with_next(&cur, merge, simd);
+            pair_with_next(&cur, merge, level);
         } else {
-            search::<S>(&cur, merge, simd);
+            search::<S>(&cur, merge, level);
         }
         let written = merge_pass(&cur, merge, &mut next, &mut bvh.nodes[..insert]);
         insert -= 2 * (count - written);
@@ -382,13 +370,13 @@ fn for_each<I: Send>(nodes: usize, items: Vec<I>, f: impl Fn(I) + Sync + Send) {
 /// The pairing of obvhs' first passes: node `i` pairs with node `i - 1`
 /// where merging with it costs less than with node `i + 1`, and otherwise
 /// with node `i + 1`; the last node pairs with the one before.
-fn pair_with_next(cur: &Nodes, merge: &mut [i8], simd: bool) {
+fn pair_with_next(cur: &Nodes, merge: &mut [i8], level: Level) {
     let count = merge.len();
     let task = BLOCK * TASK_BLOCKS;
     let chunks: Vec<_> = merge.chunks_mut(task).enumerate().collect();
     for_each(count, chunks, |(c, out)| {
         in_simd(
-            simd,
+            level,
             #[inline(always)]
             || pair_chunk(cur, count, c * task, out),
         )
@@ -421,13 +409,13 @@ fn pair_chunk(cur: &Nodes, count: usize, a: usize, out: &mut [i8]) {
 /// the furthest ahead of those that cost the same (obvhs scans them in
 /// order, keeping the last at most the cheapest yet); 0 where no cost
 /// compares (NaN boxes).
-fn search<const S: usize>(cur: &Nodes, merge: &mut [i8], simd: bool) {
+fn search<const S: usize>(cur: &Nodes, merge: &mut [i8], level: Level) {
     let count = merge.len();
     let task = BLOCK * TASK_BLOCKS;
     let chunks: Vec<_> = merge.chunks_mut(task).enumerate().collect();
     for_each(count, chunks, |(c, out)| {
         in_simd(
-            simd,
+            level,
             #[inline(always)]
             || search_chunk::<S>(cur, count, c * task, out),
         )

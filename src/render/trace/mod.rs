@@ -10,44 +10,31 @@
 //! that culls boxes or rejects a primitive early is loose enough never to
 //! drop a hit that ties the best so far (see [`cull`], [`local_bound`]).
 
-/// Defines a kernel three times over one `#[inline(always)]` body `$imp`:
-/// `$name`, which runs the build for AVX2 and FMA where the CPU has them
-/// ([`crate::geom::simd::simd_enabled`]) and the baseline build elsewhere;
-/// `$avx2`, that build for AVX2 and FMA; and `$scalar`, the baseline build,
-/// whatever the CPU (public, so tests can hold the two builds to the same
-/// answers). `$imp` takes the build's instruction set
-/// ([`crate::geom::simd::Simd`]) before its arguments.
+/// Defines a kernel once per instruction-set level ([`Level`]) over one
+/// `#[inline(always)]` body `$imp`: `$name`, which runs the build for the
+/// level the CPU allows ([`Level::active`]: AVX-512, else AVX2 with FMA,
+/// else the baseline); and `$at`, the build for a given level (or the
+/// highest below it that the CPU runs), public so that tests can hold
+/// the builds to the same answers. `$imp` takes the build's instruction
+/// set ([`crate::geom::simd::Simd`]) before its arguments.
+///
+/// [`Level`]: crate::geom::simd::Level
+/// [`Level::active`]: crate::geom::simd::Level::active
 macro_rules! dispatched {
     (
         $(#[$doc:meta])*
-        $vis:vis fn $name:ident / $avx2:ident / $scalar:ident
+        $vis:vis fn $name:ident / $at:ident
             ($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? => $imp:path
     ) => {
         $(#[$doc])*
         #[inline]
         $vis fn $name($($arg: $ty),*) $(-> $ret)? {
-            #[cfg(target_arch = "x86_64")]
-            if $crate::geom::simd::simd_enabled() {
-                // SAFETY: the CPU has AVX2 and FMA (checked just above).
-                return unsafe { $avx2($($arg),*) };
-            }
-            $scalar($($arg),*)
+            $at($crate::geom::simd::Level::active(), $($arg),*)
         }
 
-        #[doc = concat!("[`", stringify!($name), "`](fn@", stringify!($name), ") built for AVX2 and FMA.")]
-        ///
-        /// # Safety
-        /// The CPU must support AVX2 and FMA.
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = "avx2,fma")]
-        unsafe fn $avx2($($arg: $ty),*) $(-> $ret)? {
-            // SAFETY: this function's callers guarantee AVX2 and FMA.
-            $imp(unsafe { $crate::geom::simd::Avx2::new_unchecked() }, $($arg),*)
-        }
-
-        #[doc = concat!("[`", stringify!($name), "`](fn@", stringify!($name), ") in the baseline build, whatever the CPU.")]
-        $vis fn $scalar($($arg: $ty),*) $(-> $ret)? {
-            $imp($crate::geom::simd::Baseline, $($arg),*)
+        #[doc = concat!("[`", stringify!($name), "`](fn@", stringify!($name), ") built for `level`, or for the highest level below it that the CPU runs, whatever `WAVETRACE_SIMD` says.")]
+        $vis fn $at(level: $crate::geom::simd::Level, $($arg: $ty),*) $(-> $ret)? {
+            $crate::with_isa!(level, |isa| $imp(isa, $($arg),*))
         }
     };
 }
@@ -366,13 +353,13 @@ fn occludes_instance(
 dispatched! {
     /// The closest hit along `o + t d`, `0 < t < t_max`.
     ///
-    /// Runs the kernels compiled for AVX2 and FMA where the CPU has them (one
-    /// binary: chosen at run time), else the baseline build. Both compute the
-    /// same correctly rounded operations (`mul_add` is one fused rounding in
-    /// both, an instruction in one and a libm call in the other; nothing is
-    /// contracted), so they give the same hit, bit for bit; `tests/robustness.rs`
-    /// checks it on the stress suite.
-    pub fn intersect / intersect_avx2 / intersect_scalar
+    /// Runs the kernels compiled for AVX-512, or AVX2 and FMA, where the CPU
+    /// has them (one binary: chosen at run time), else the baseline build.
+    /// All compute the same correctly rounded operations (`mul_add` is one
+    /// fused rounding in each, an instruction in the SIMD builds and a libm
+    /// call in the baseline; nothing is contracted), so they give the same
+    /// hit, bit for bit; `tests/robustness.rs` checks it on the stress suite.
+    pub fn intersect / intersect_at
         (scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit => intersect_impl
 }
 
@@ -454,7 +441,7 @@ impl Best {
 dispatched! {
     /// Whether anything blocks `o + t d` for `0 < t < t_max` (an any-hit
     /// query), dispatched like [`intersect`](fn@intersect).
-    pub fn occluded / occluded_avx2 / occluded_scalar
+    pub fn occluded / occluded_at
         (scene: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> bool => occluded_impl
 }
 

@@ -5,9 +5,9 @@
 //! lanes with an active mask (Wald, Slusallek, Benthin and Wagner 2001;
 //! Embree's packet kernels). Each node is fetched once per packet instead
 //! of once per ray, and each child box is tested against all eight lanes at
-//! once (the lane loop compiles to one AVX2 instruction per step under the
-//! runtime dispatch, to two SSE ones in the baseline build); when the lanes
-//! share a direction octant, each axis's entry plane is the same for all of
+//! once (the lane loop compiles to one AVX2 or AVX-512 instruction per
+//! step under the runtime dispatch, to two SSE ones in the baseline
+//! build); when the lanes share a direction octant, each axis's entry plane is the same for all of
 //! them, and a node with four or more children is first tested against
 //! the lanes as one interval of origins and inverse directions (Boulos et
 //! al. 2007), eight children at once, so that only the children it may
@@ -1172,7 +1172,7 @@ dispatched! {
     /// [`intersect_packet`] with the lanes' walks on their own taken all
     /// together: a function of its own, so that the coherent packets' code,
     /// inlined into the batch loop, stays as it is.
-    fn intersect_packet_together / intersect_packet_together_avx2 / intersect_packet_together_scalar(
+    fn intersect_packet_together / intersect_packet_together_at(
         scene: &RenderScene,
         world: &mut Packet,
         active: u8,
@@ -1183,7 +1183,7 @@ dispatched! {
 dispatched! {
     /// [`occluded_packet`] with the lanes' walks on their own taken all
     /// together, as [`intersect_packet_together`].
-    fn occluded_packet_together / occluded_packet_together_avx2 / occluded_packet_together_scalar(
+    fn occluded_packet_together / occluded_packet_together_at(
         scene: &RenderScene,
         world: &mut Packet,
         valid: u8,
@@ -1209,7 +1209,7 @@ dispatched! {
     /// hits.len()` at once. The hits are
     /// [`super::intersect`](fn@super::intersect)'s, bit for bit.
     /// Dispatched at run time like it.
-    pub fn intersect_batch / intersect_batch_avx2 / intersect_batch_scalar(
+    pub fn intersect_batch / intersect_batch_at(
         scene: &RenderScene,
         rays: &RayBatch,
         range: Range<usize>,
@@ -1245,7 +1245,7 @@ dispatched! {
     /// Whether each ray of `rays[range]` is occluded, in order, through
     /// `out(i, blocked)`; grouped and dispatched like [`intersect_batch`], and
     /// [`super::occluded`]'s answers, ray for ray.
-    pub fn occluded_batch / occluded_batch_avx2 / occluded_batch_scalar(
+    pub fn occluded_batch / occluded_batch_at(
         scene: &RenderScene,
         rays: &RayBatch,
         range: Range<usize>,
