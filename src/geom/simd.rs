@@ -32,9 +32,11 @@
 pub enum Level {
     /// The baseline CPU: SSE2 on x86-64, plain code elsewhere.
     Baseline,
-    /// AVX2 with FMA (x86-64).
+    /// AVX2 with FMA (x86-64), and the bit-manipulation sets every AVX2
+    /// CPU has (BMI1, BMI2, LZCNT, POPCNT: with them, x86-64-v3), so that
+    /// a lane mask's bits are walked with `tzcnt` and `blsr`.
     Avx2,
-    /// AVX-512 F, VL, BW and DQ with AVX2 and FMA (x86-64), on eight
+    /// AVX-512 F, VL, BW and DQ with [`Level::Avx2`]'s sets (x86-64), on eight
     /// lanes of 256 bits.
     Avx512,
 }
@@ -118,11 +120,13 @@ macro_rules! with_isa {
         match ::std::cmp::min($level, $crate::geom::simd::Level::supported()) {
             #[cfg(target_arch = "x86_64")]
             $crate::geom::simd::Level::Avx512 => {
-                /// `f` built for AVX-512 (F, VL, BW, DQ), AVX2 and FMA.
+                /// `f` built for AVX-512 (F, VL, BW, DQ) and `Level::Avx2`'s sets.
                 ///
                 /// # Safety
                 /// The CPU must support them.
-                #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma")]
+                #[target_feature(
+                    enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt"
+                )]
                 unsafe fn avx512<R>(f: impl FnOnce($crate::geom::simd::Avx512) -> R) -> R {
                     // SAFETY: this function's callers guarantee AVX-512.
                     f(unsafe { $crate::geom::simd::Avx512::new_unchecked() })
@@ -138,16 +142,16 @@ macro_rules! with_isa {
             }
             #[cfg(target_arch = "x86_64")]
             $crate::geom::simd::Level::Avx2 => {
-                /// `f` built for AVX2 and FMA.
+                /// `f` built for AVX2, FMA, BMI1, BMI2, LZCNT and POPCNT.
                 ///
                 /// # Safety
                 /// The CPU must support them.
-                #[target_feature(enable = "avx2,fma")]
+                #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
                 unsafe fn avx2<R>(f: impl FnOnce($crate::geom::simd::Avx2) -> R) -> R {
-                    // SAFETY: this function's callers guarantee AVX2 and FMA.
+                    // SAFETY: this function's callers guarantee these sets.
                     f(unsafe { $crate::geom::simd::Avx2::new_unchecked() })
                 }
-                // SAFETY: the CPU supports AVX2 and FMA (as above).
+                // SAFETY: the CPU supports these sets (as above).
                 unsafe {
                     avx2(
                         #[inline(always)]
@@ -259,9 +263,10 @@ impl Simd for Baseline {
     }
 }
 
-/// AVX2 with FMA: eight lanes per mask instruction. A value of this type
-/// is the proof that the CPU supports both, which makes its methods safe;
-/// outside a function built for AVX2 they still run correctly, as calls.
+/// AVX2 with FMA (and BMI1, BMI2, LZCNT and POPCNT, see [`Level::Avx2`]):
+/// eight lanes per mask instruction. A value of this type is the proof
+/// that the CPU supports them, which makes its methods safe; outside a
+/// function built for AVX2 they still run correctly, as calls.
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy, Debug)]
 pub struct Avx2(());
@@ -271,17 +276,22 @@ impl Avx2 {
     /// The token, unchecked.
     ///
     /// # Safety
-    /// The CPU must support AVX2 and FMA.
+    /// The CPU must support AVX2, FMA, BMI1, BMI2, LZCNT and POPCNT.
     #[inline(always)]
     pub unsafe fn new_unchecked() -> Self {
         Self(())
     }
 
-    /// The token, where this CPU supports AVX2 and FMA (whatever
-    /// `WAVETRACE_SIMD` says).
+    /// The token, where this CPU supports AVX2, FMA, BMI1, BMI2, LZCNT and
+    /// POPCNT (whatever `WAVETRACE_SIMD` says).
     pub fn detect() -> Option<Self> {
-        (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"))
-            .then_some(Self(()))
+        (std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+            && std::is_x86_feature_detected!("bmi1")
+            && std::is_x86_feature_detected!("bmi2")
+            && std::is_x86_feature_detected!("lzcnt")
+            && std::is_x86_feature_detected!("popcnt"))
+        .then_some(Self(()))
     }
 }
 
@@ -377,7 +387,7 @@ impl Avx512 {
     /// The token, unchecked.
     ///
     /// # Safety
-    /// The CPU must support AVX-512 F, VL, BW and DQ, AVX2 and FMA.
+    /// The CPU must support AVX-512 F, VL, BW and DQ and [`Avx2`]'s sets.
     #[inline(always)]
     pub unsafe fn new_unchecked() -> Self {
         Self(())
