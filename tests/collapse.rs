@@ -37,8 +37,8 @@ fn assert_same(what: &str, got: &CwBvh, want: &CwBvh) {
 }
 
 /// The collapse of `tris`' binary BVH (built with `p`) equals obvhs' for
-/// every leaf size and thread count, in the build the CPU runs and in the
-/// build of every level below it.
+/// every leaf size and thread count, in the build the CPU runs (at most
+/// AVX2's) and in the build of every level below it.
 fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
     let b = build_bvh2(tris, p);
     for leaf in 1..=3 {
@@ -51,7 +51,10 @@ fn check(what: &str, tris: &[Triangle], p: BvhBuildParams) {
                 &want,
             );
         }
-        for level in Level::ALL.into_iter().filter(|&l| l < Level::active()) {
+        for level in Level::ALL
+            .into_iter()
+            .filter(|&l| l < Level::active().min(Level::Avx2))
+        {
             let got = on_threads(2, || collapse_at(level, &b, leaf));
             assert_same(&format!("{what}, {leaf} per leaf, {level:?}"), &got, &want);
         }

@@ -58,8 +58,9 @@ fn obvhs(prims: &[Triangle], indices: Vec<u32>, p: BvhBuildParams) -> Bvh2 {
 }
 
 /// The tree of `prims` (built with `p`'s PLOC parameters) equals the
-/// arbiter's for every thread count, in the build the CPU runs and in the
-/// build of every level below it, and carries the given primitive indices.
+/// arbiter's for every thread count, in the build the CPU runs (at most
+/// AVX2's) and in the build of every level below it, and carries the given
+/// primitive indices.
 fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
     // Indices other than the positions, so that a leaf naming its
     // position rather than its index is caught.
@@ -93,7 +94,10 @@ fn check(what: &str, prims: &[Triangle], p: BvhBuildParams) {
         assert_same(&format!("{what}, {threads} threads"), &got, &want);
         assert_eq!(got.primitive_indices, indices, "{what}: primitive indices");
     }
-    for level in Level::ALL.into_iter().filter(|&l| l < Level::active()) {
+    for level in Level::ALL
+        .into_iter()
+        .filter(|&l| l < Level::active().min(Level::Avx2))
+    {
         let got = on_threads(2, || build(level));
         assert_same(&format!("{what}, {level:?}"), &got, &want);
     }

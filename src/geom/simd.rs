@@ -36,8 +36,13 @@ pub enum Level {
     /// CPU has (BMI1, BMI2, LZCNT, POPCNT: with them, x86-64-v3), so that
     /// a lane mask's bits are walked with `tzcnt` and `blsr`.
     Avx2,
-    /// AVX-512 F, VL, BW and DQ with [`Level::Avx2`]'s sets (x86-64), on eight
-    /// lanes of 256 bits.
+    /// AVX-512 F, VL, BW and DQ with [`Level::Avx2`]'s sets (x86-64), on
+    /// eight lanes of 256 bits: the ray kernels' build. The shading stage,
+    /// the camera rays and the BVH build's passes run their AVX2 build
+    /// here (`with_isa!`'s `at_most_avx2`): on this project's AMD EPYC
+    /// (Zen 4) the AVX-512 build of shading took 1.39x the samples of the
+    /// AVX2 one (its loops compiled to gathers), and those of the others
+    /// were no faster.
     Avx512,
 }
 
@@ -114,55 +119,74 @@ impl Level {
 /// is built for the level: what it calls must be `#[inline(always)]` (a
 /// closure or function the optimiser keeps out of line is built for the
 /// baseline).
+///
+/// `with_isa!(level, at_most_avx2, |isa| body)` builds the body for the
+/// AVX2 and baseline levels only, and runs the AVX2 build where `level`
+/// is AVX-512: for the stages whose AVX-512 build does not pay (see
+/// [`Level::Avx512`]).
 #[macro_export]
 macro_rules! with_isa {
     ($level:expr, |$isa:ident| $body:expr) => {{
         match ::std::cmp::min($level, $crate::geom::simd::Level::supported()) {
             #[cfg(target_arch = "x86_64")]
-            $crate::geom::simd::Level::Avx512 => {
-                /// `f` built for AVX-512 (F, VL, BW, DQ) and `Level::Avx2`'s sets.
-                ///
-                /// # Safety
-                /// The CPU must support them.
-                #[target_feature(
-                    enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt"
-                )]
-                unsafe fn avx512<R>(f: impl FnOnce($crate::geom::simd::Avx512) -> R) -> R {
-                    // SAFETY: this function's callers guarantee AVX-512.
-                    f(unsafe { $crate::geom::simd::Avx512::new_unchecked() })
-                }
-                // SAFETY: the CPU supports AVX-512 (the level is at most
-                // `Level::supported`).
-                unsafe {
-                    avx512(
-                        #[inline(always)]
-                        |$isa| $body,
-                    )
-                }
-            }
+            $crate::geom::simd::Level::Avx512 => $crate::with_isa!(@avx512 |$isa| $body),
             #[cfg(target_arch = "x86_64")]
-            $crate::geom::simd::Level::Avx2 => {
-                /// `f` built for AVX2, FMA, BMI1, BMI2, LZCNT and POPCNT.
-                ///
-                /// # Safety
-                /// The CPU must support them.
-                #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-                unsafe fn avx2<R>(f: impl FnOnce($crate::geom::simd::Avx2) -> R) -> R {
-                    // SAFETY: this function's callers guarantee these sets.
-                    f(unsafe { $crate::geom::simd::Avx2::new_unchecked() })
-                }
-                // SAFETY: the CPU supports these sets (as above).
-                unsafe {
-                    avx2(
-                        #[inline(always)]
-                        |$isa| $body,
-                    )
-                }
-            }
+            $crate::geom::simd::Level::Avx2 => $crate::with_isa!(@avx2 |$isa| $body),
             _ => {
                 let $isa = $crate::geom::simd::Baseline;
                 $body
             }
+        }
+    }};
+    ($level:expr, at_most_avx2, |$isa:ident| $body:expr) => {{
+        let level = ::std::cmp::min($level, $crate::geom::simd::Level::Avx2);
+        match ::std::cmp::min(level, $crate::geom::simd::Level::supported()) {
+            #[cfg(target_arch = "x86_64")]
+            $crate::geom::simd::Level::Avx2 => $crate::with_isa!(@avx2 |$isa| $body),
+            _ => {
+                let $isa = $crate::geom::simd::Baseline;
+                $body
+            }
+        }
+    }};
+    (@avx512 |$isa:ident| $body:expr) => {{
+        /// `f` built for AVX-512 (F, VL, BW, DQ) and `Level::Avx2`'s sets.
+        ///
+        /// # Safety
+        /// The CPU must support them.
+        #[target_feature(
+            enable = "avx512f,avx512vl,avx512bw,avx512dq,avx2,fma,bmi1,bmi2,lzcnt,popcnt"
+        )]
+        unsafe fn avx512<R>(f: impl FnOnce($crate::geom::simd::Avx512) -> R) -> R {
+            // SAFETY: this function's callers guarantee AVX-512.
+            f(unsafe { $crate::geom::simd::Avx512::new_unchecked() })
+        }
+        // SAFETY: the CPU supports AVX-512 (the level is at most
+        // `Level::supported`).
+        unsafe {
+            avx512(
+                #[inline(always)]
+                |$isa| $body,
+            )
+        }
+    }};
+    (@avx2 |$isa:ident| $body:expr) => {{
+        /// `f` built for AVX2, FMA, BMI1, BMI2, LZCNT and POPCNT.
+        ///
+        /// # Safety
+        /// The CPU must support them.
+        #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+        unsafe fn avx2<R>(f: impl FnOnce($crate::geom::simd::Avx2) -> R) -> R {
+            // SAFETY: this function's callers guarantee these sets.
+            f(unsafe { $crate::geom::simd::Avx2::new_unchecked() })
+        }
+        // SAFETY: the CPU supports these sets (the level is at most
+        // `Level::supported`).
+        unsafe {
+            avx2(
+                #[inline(always)]
+                |$isa| $body,
+            )
         }
     }};
 }

@@ -325,13 +325,14 @@ impl<'a> Stages<'a> {
 
     /// Makes `wave` the camera rays of `samples`, of path weight `weight`,
     /// eight at a time ([`camera::directions8`]). Runs the build for the
-    /// level the CPU allows ([`Level::active`]), as [`Stages::shade`] does,
-    /// with the sample source and the ray generation inlined into it: the
+    /// level the CPU allows ([`Level::active`]), at most AVX2 (its AVX-512
+    /// build was no faster: see [`Level::Avx512`]), as [`Stages::shade`]
+    /// does, with the sample source and the ray generation inlined into it: the
     /// same operations, so the same bits (eight lanes a vector instruction
     /// rather than four; 643.3 M instructions in all against 639.2 M, AVX2
     /// against the baseline).
     fn camera_wave(&self, samples: impl SampleSource, weight: f32, wave: &mut Wave) {
-        crate::with_isa!(Level::active(), |_isa| self
+        crate::with_isa!(Level::active(), at_most_avx2, |_isa| self
             .camera_wave_in(samples, weight, wave))
     }
 
@@ -380,7 +381,8 @@ impl<'a> Stages<'a> {
     /// Shades every hit of the current wave (`ws.hits` its hits): local
     /// terms to the pixels, shadow queries to `ws.shadows` and
     /// `ws.area_shadows`, admitted secondary rays to `ws.next`. Runs the
-    /// build for the level the CPU allows ([`Level::active`]), with
+    /// build for the level the CPU allows ([`Level::active`]), at most AVX2
+    /// (the AVX-512 build was slower: see [`Level::Avx512`]), with
     /// [`surface`] and [`shade`] inlined into it: the same operations,
     /// none fused (the compiler never contracts `a * b + c`), so the same
     /// bits, in fewer instructions (classic scene, 320x180, 9 spp:
@@ -390,9 +392,11 @@ impl<'a> Stages<'a> {
     /// [`RenderScene::plain_shading`](super::scene::RenderScene::plain_shading)).
     fn shade(&mut self, ws: &mut Workspace) {
         if self.scene.plain_shading {
-            crate::with_isa!(Level::active(), |isa| self.shade_in::<true>(isa, ws))
+            crate::with_isa!(Level::active(), at_most_avx2, |isa| self
+                .shade_in::<true>(isa, ws))
         } else {
-            crate::with_isa!(Level::active(), |isa| self.shade_in::<false>(isa, ws))
+            crate::with_isa!(Level::active(), at_most_avx2, |isa| self
+                .shade_in::<false>(isa, ws))
         }
     }
 

@@ -294,11 +294,12 @@ impl Collapse<'_> {
     }
 
     /// Runs `f` (with everything it inlines) in the build for the
-    /// collapse's level ([`with_isa!`](crate::with_isa!)): the same
-    /// arithmetic in every build, since nothing here is fused.
+    /// collapse's level, at most AVX2 (the AVX-512 build was no faster: see
+    /// [`Level::Avx512`]), through [`with_isa!`](crate::with_isa!): the
+    /// same arithmetic in every build, since nothing here is fused.
     #[inline(always)]
     fn in_build<R>(&self, f: impl FnOnce() -> R) -> R {
-        crate::with_isa!(self.level, |_isa| f())
+        crate::with_isa!(self.level, at_most_avx2, |_isa| f())
     }
 
     /// [`Self::cost`] on one thread: the subtree's levels top down to list

@@ -121,15 +121,16 @@ fn build_in<T: Boundable>(
 /// one-neighbour passes.
 type Args<'a, T> = (&'a [T], Vec<u32>, SortPrecision, usize);
 
-/// Runs `f` in the build for `level` ([`with_isa!`](crate::with_isa!)); the
-/// arithmetic is the same in every build, since nothing is fused. Only
+/// Runs `f` in the build for `level`, at most AVX2 (the AVX-512 build was
+/// no faster: see [`Level::Avx512`]), through
+/// [`with_isa!`](crate::with_isa!); the arithmetic is the same in every build, since nothing is fused. Only
 /// what is inlined into the build's function is built for its level: `f`
 /// is an `#[inline(always)]` closure calling `#[inline(always)]`
 /// functions (a closure with the work in its body was compiled on its
 /// own, for the baseline, and its selection loop stayed scalar).
 #[inline(always)]
 fn in_simd<R>(level: Level, f: impl FnOnce() -> R) -> R {
-    crate::with_isa!(level, |_isa| f())
+    crate::with_isa!(level, at_most_avx2, |_isa| f())
 }
 
 /// A pass's nodes, by coordinate: box minima and maxima per axis, and
