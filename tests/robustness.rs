@@ -109,8 +109,8 @@ fn intersect(rs: &RenderScene, o: Vec3A, d: Vec3A, t_max: f32) -> Hit {
 /// baseline single-ray kernels, closest and any hit, in `rs` and in
 /// `together` (the same scene with `lane_walks_together` set, whose packets
 /// of mixed octants hand their lanes' walks over to `walk_lanes`). Those
-/// packets run through a kernel of their own, dispatched like the others,
-/// so every batch build reaches the build of its own level.
+/// packets run through a kernel of their own, which each batch build calls
+/// at its own level, so every level's build of it is checked.
 fn scattered(rs: &RenderScene, together: &RenderScene, o: Vec3A, d: Vec3A) {
     let mut rays = RayBatch::with_capacity(LANES);
     for k in 0..LANES {

@@ -209,6 +209,10 @@ pub trait Simd: Copy {
     /// The least and the greatest of the lanes of `x` in `lanes` (at least
     /// one, none of them NaN); of a zero and a negative zero, either.
     fn range(self, x: &[f32; 8], lanes: u8) -> (f32, f32);
+
+    /// The level this instruction set is built at, so that a kernel can
+    /// call another at its own level.
+    fn level(self) -> Level;
 }
 
 /// The baseline instruction set: SSE2 on x86-64 (four lanes per mask
@@ -217,6 +221,11 @@ pub trait Simd: Copy {
 pub struct Baseline;
 
 impl Simd for Baseline {
+    #[inline(always)]
+    fn level(self) -> Level {
+        Level::Baseline
+    }
+
     #[inline(always)]
     fn le_mask(self, a: &[f32; 8], b: &[f32; 8]) -> u8 {
         #[cfg(target_arch = "x86_64")]
@@ -321,6 +330,11 @@ impl Avx2 {
 
 #[cfg(target_arch = "x86_64")]
 impl Simd for Avx2 {
+    #[inline(always)]
+    fn level(self) -> Level {
+        Level::Avx2
+    }
+
     #[inline(always)]
     fn le_mask(self, a: &[f32; 8], b: &[f32; 8]) -> u8 {
         use std::arch::x86_64::{_CMP_LE_OQ, _mm256_cmp_ps, _mm256_loadu_ps, _mm256_movemask_ps};
@@ -431,6 +445,11 @@ impl Avx512 {
 
 #[cfg(target_arch = "x86_64")]
 impl Simd for Avx512 {
+    #[inline(always)]
+    fn level(self) -> Level {
+        Level::Avx512
+    }
+
     /// One comparison, to a mask register.
     #[inline(always)]
     fn le_mask(self, a: &[f32; 8], b: &[f32; 8]) -> u8 {

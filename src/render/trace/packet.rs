@@ -52,7 +52,7 @@ use super::{BoxRay, Hit, TriangleHit, better, counts, cull, hit_key, local_bound
 use crate::geom::intersect::{self, Rays8};
 use crate::geom::offset::Rays8Moved;
 use crate::geom::prefetch;
-use crate::geom::simd::Simd;
+use crate::geom::simd::{Level, Simd};
 use crate::render::rays::{RayBatch, get8};
 use crate::render::scene::{Blas, Instance, InstanceShape, RenderScene};
 
@@ -1168,28 +1168,35 @@ fn occluded_packet<const DEFER: bool>(
     any.blocked
 }
 
-dispatched! {
-    /// [`intersect_packet`] with the lanes' walks on their own taken all
-    /// together: a function of its own, so that the coherent packets' code,
-    /// inlined into the batch loop, stays as it is.
-    fn intersect_packet_together / intersect_packet_together_at(
-        scene: &RenderScene,
-        world: &mut Packet,
-        active: u8,
-        stacks: &mut PacketStacks,
-    ) -> [Hit; LANES] => intersect_packet::<true>
+/// [`intersect_packet`] with the lanes' walks on their own taken all
+/// together, built for `level` (the calling kernel's, or the highest below
+/// it that the CPU runs): a function of its own, so that the coherent
+/// packets' code, inlined into the batch loop, stays as it is.
+fn intersect_packet_together_at(
+    level: Level,
+    scene: &RenderScene,
+    world: &mut Packet,
+    active: u8,
+    stacks: &mut PacketStacks,
+) -> [Hit; LANES] {
+    crate::with_isa!(level, |isa| intersect_packet::<true>(
+        isa, scene, world, active, stacks
+    ))
 }
 
-dispatched! {
-    /// [`occluded_packet`] with the lanes' walks on their own taken all
-    /// together, as [`intersect_packet_together`].
-    fn occluded_packet_together / occluded_packet_together_at(
-        scene: &RenderScene,
-        world: &mut Packet,
-        valid: u8,
-        n: usize,
-        stacks: &mut PacketStacks,
-    ) -> u8 => occluded_packet::<true>
+/// [`occluded_packet`] with the lanes' walks on their own taken all
+/// together, as [`intersect_packet_together_at`].
+fn occluded_packet_together_at(
+    level: Level,
+    scene: &RenderScene,
+    world: &mut Packet,
+    valid: u8,
+    n: usize,
+    stacks: &mut PacketStacks,
+) -> u8 {
+    crate::with_isa!(level, |isa| occluded_packet::<true>(
+        isa, scene, world, valid, n, stacks
+    ))
 }
 
 /// `rays[range]` in groups of eight consecutive rays (fewer at the end):
@@ -1235,7 +1242,7 @@ fn intersect_batch_impl(
         let hits = if world.uniform || !scene.lane_walks_together {
             intersect_packet::<false>(isa, scene, &mut world, active, stacks)
         } else {
-            intersect_packet_together(scene, &mut world, active, stacks)
+            intersect_packet_together_at(isa.level(), scene, &mut world, active, stacks)
         };
         out(first, &hits[..n]);
     }
@@ -1269,7 +1276,7 @@ fn occluded_batch_impl(
         let blocked = if world.uniform || !scene.lane_walks_together {
             occluded_packet::<false>(isa, scene, &mut world, valid, n, stacks)
         } else {
-            occluded_packet_together(scene, &mut world, valid, n, stacks)
+            occluded_packet_together_at(isa.level(), scene, &mut world, valid, n, stacks)
         };
         for i in 0..n {
             out(first + i, blocked & (1 << i) != 0);
